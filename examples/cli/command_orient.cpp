@@ -1,0 +1,5 @@
+#include "commands.hpp"
+
+namespace imujoint::cli {
+void addOrientCommand(CLI::App&) {}  // issue 4
+}  // namespace imujoint::cli

@@ -1,0 +1,5 @@
+#include "commands.hpp"
+
+namespace imujoint::cli {
+void addSimulateCommand(CLI::App&) {}  // issue 3
+}  // namespace imujoint::cli

@@ -1,0 +1,11 @@
+#pragma once
+// The subcommands of the `imujoint` command. Each adds itself to the app;
+// it only parses arguments, calls the library and writes files.
+#include <CLI/CLI.hpp>
+
+namespace imujoint::cli {
+
+void addSimulateCommand(CLI::App& app);  // command_simulate.cpp (simulate, demo)
+void addOrientCommand(CLI::App& app);    // command_orient.cpp
+
+}  // namespace imujoint::cli

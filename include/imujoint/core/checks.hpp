@@ -1,0 +1,49 @@
+#pragma once
+/// \file
+/// Reusable always-on checks of user input (each throws imujoint::Error).
+#include <cmath>
+#include <cstddef>
+
+#include <Eigen/Core>
+
+#include "imujoint/core/error.hpp"
+
+namespace imujoint::detail {
+
+/// Sample time: finite and > 0.
+template <class Scalar>
+inline void checkSampleTime(Scalar ts, const char* name = "Ts") {
+  IMUJOINT_CHECK(std::isfinite(ts) && ts > Scalar(0), name, " = ", ts,
+                 " s: expected a finite sample time > 0");
+}
+
+/// Every entry finite; names the first bad row (sample index) and column.
+template <class Derived>
+inline void checkFinite(const Eigen::MatrixBase<Derived>& m, const char* name) {
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c)
+      IMUJOINT_CHECK(std::isfinite(m(r, c)), name, ": non-finite value ", m(r, c), " at sample ", r,
+                     ", column ", c, "; expected finite numbers");
+}
+
+/// At least `minRows` samples.
+template <class Derived>
+inline void checkRows(const Eigen::MatrixBase<Derived>& m, Eigen::Index minRows, const char* name) {
+  IMUJOINT_CHECK(m.rows() >= minRows, name, ": ", m.rows(), " samples, expected at least ", minRows);
+}
+
+/// Exactly `cols` columns (a run-time sized input).
+template <class Derived>
+inline void checkCols(const Eigen::MatrixBase<Derived>& m, Eigen::Index cols, const char* name) {
+  IMUJOINT_CHECK(m.cols() == cols, name, ": ", m.cols(), " columns, expected ", cols);
+}
+
+/// Timestamps strictly increasing; names the first index that is not.
+template <class Derived>
+inline void checkIncreasing(const Eigen::MatrixBase<Derived>& t, const char* name) {
+  for (Eigen::Index i = 1; i < t.size(); ++i)
+    IMUJOINT_CHECK(t(i) > t(i - 1), name, ": time goes backwards or repeats at index ", i, " (",
+                   t(i - 1), " then ", t(i), "); expected strictly increasing times");
+}
+
+}  // namespace imujoint::detail

@@ -1,0 +1,6 @@
+#pragma once
+/// \file
+/// Umbrella header: every public part of imujoint (core, parts, io, sim).
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/types.hpp"
+#include "imujoint/sora_rotation.hpp"

@@ -1,0 +1,57 @@
+#pragma once
+// Test helpers shared by every test program.
+#include <cmath>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include <doctest/doctest.h>
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace imujoint::test {
+
+/// Tolerance scaled to the scalar type: `tol<S>(1e-12, 1e-5)` picks the double or float figure.
+template <class Scalar>
+constexpr Scalar tol(double forDouble, double forFloat) {
+  return static_cast<Scalar>(std::is_same_v<Scalar, float> ? forFloat : forDouble);
+}
+
+/// Norm-aware closeness: |a - b| <= tolerance * max(1, |b|), on whole vectors
+/// and matrices (Frobenius norm), so one threshold serves every size.
+template <class A, class B>
+bool near(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b, double tolerance) {
+  const double diff = static_cast<double>((a - b).norm());
+  const double scale = std::max(1.0, static_cast<double>(b.norm()));
+  return std::isfinite(diff) && diff <= tolerance * scale;
+}
+
+template <class A, class B>
+std::string describeNear(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "|a - b| = " << static_cast<double>((a - b).norm()) << "\na =\n" << a << "\nb =\n" << b;
+  return s.str();
+}
+
+/// Angle (rad) between two rotations given as quaternions.
+template <class Scalar>
+double rotationDistance(const Eigen::Quaternion<Scalar>& a, const Eigen::Quaternion<Scalar>& b) {
+  return static_cast<double>(a.angularDistance(b));
+}
+
+/// A random unit vector from a seeded engine.
+template <class Scalar>
+Eigen::Matrix<Scalar, 3, 1> randomUnitVector(std::mt19937& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Vector3d v(n(rng), n(rng), n(rng));
+  return (v / v.norm()).cast<Scalar>();
+}
+
+}  // namespace imujoint::test
+
+#define IMUJOINT_CHECK_NEAR(a, b, tolerance) \
+  CHECK_MESSAGE(::imujoint::test::near((a), (b), (tolerance)), ::imujoint::test::describeNear((a), (b)))
+#define IMUJOINT_REQUIRE_NEAR(a, b, tolerance) \
+  REQUIRE_MESSAGE(::imujoint::test::near((a), (b), (tolerance)), ::imujoint::test::describeNear((a), (b)))
