@@ -3,4 +3,5 @@
 /// Umbrella header: every public part of imujoint (core, parts, io, sim).
 #include "imujoint/core/error.hpp"
 #include "imujoint/core/types.hpp"
+#include "imujoint/calibration.hpp"
 #include "imujoint/sora_rotation.hpp"
