@@ -13,5 +13,13 @@ else()
   endif()
 endif()
 
+# No compile flags or definitions may leak from imujoint into its users.
+foreach(property INTERFACE_COMPILE_OPTIONS INTERFACE_COMPILE_DEFINITIONS)
+  get_target_property(leaked imujoint::imujoint ${property})
+  if(leaked)
+    message(FATAL_ERROR "imujoint::imujoint leaks ${property}: ${leaked}")
+  endif()
+endforeach()
+
 add_executable(imujoint_consumer main.cpp)
 target_link_libraries(imujoint_consumer PRIVATE imujoint::imujoint)
