@@ -5,3 +5,7 @@
 #include "imujoint/core/types.hpp"
 #include "imujoint/calibration.hpp"
 #include "imujoint/sora_rotation.hpp"
+#include "imujoint/gravity_tracker.hpp"
+#include "imujoint/detrend.hpp"
+#include "imujoint/joint_angle.hpp"
+#include "imujoint/core/angles.hpp"

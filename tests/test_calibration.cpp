@@ -1,0 +1,250 @@
+#include <imujoint/calibration.hpp>
+
+#include "support.hpp"
+
+using namespace imujoint;
+using test::tol;
+
+namespace {
+
+template <class S>
+Samples3<S> noise(std::mt19937& rng, Eigen::Index n, double sigma, double mean = 0.0) {
+  std::normal_distribution<double> d(mean, sigma);
+  Samples3<S> w(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) w(i, a) = S(d(rng));
+  return w;
+}
+
+// Brute force, two-pass: the sum of the per-axis variances of every window.
+template <class S>
+Eigen::Index bruteForceLeastVariance(const Samples3<S>& x, Eigen::Index length, Eigen::Index begin, Eigen::Index end) {
+  Eigen::Index best = begin;
+  double bestScore = 0.0;
+  for (Eigen::Index s = begin; s + length <= end; ++s) {
+    const Eigen::MatrixXd w = x.middleRows(s, length).template cast<double>();
+    const Eigen::RowVectorXd mean = w.colwise().mean();
+    const double score = (w.rowwise() - mean).array().square().sum();
+    if (s == begin || score < bestScore) {
+      best = s;
+      bestScore = score;
+    }
+  }
+  return best;
+}
+
+// A stationary IMU: gyro noise around a small offset, acc noise around gravity along a tilted axis.
+template <class S>
+struct Imu {
+  Samples3<S> gyro, acc;
+};
+
+template <class S>
+Imu<S> stationaryImu(std::mt19937& rng, Eigen::Index n, const Eigen::Vector3d& up) {
+  Imu<S> imu{noise<S>(rng, n, 0.004), noise<S>(rng, n, 0.03)};
+  imu.gyro.rowwise() += Eigen::Matrix<S, 1, 3>(S(0.01), S(-0.02), S(0.005));
+  imu.acc.rowwise() += (up.normalized() * 9.81).transpose().cast<S>();
+  return imu;
+}
+
+// Pedalling-like motion from `start` on: |ω| >= 2 rad/s on both IMUs.
+template <class S>
+void addMotion(Imu<S>& imu, Eigen::Index start, double phase) {
+  for (Eigen::Index i = start; i < imu.gyro.rows(); ++i) {
+    const double t = 0.01 * double(i - start);
+    imu.gyro.row(i) << S(2.5 * std::cos(9.4 * t + phase)), S(2.5 * std::sin(9.4 * t + phase)), S(0.3);
+    imu.acc.row(i) << S(3.0 * std::sin(9.4 * t)), S(9.0), S(2.0);
+  }
+}
+
+}  // namespace
+
+// ---- least-variance window (Nc) --------------------------------------------
+
+TEST_CASE_TEMPLATE("leastVarianceWindow finds a planted quiet window in noise", S, float, double) {
+  std::mt19937 rng(21);
+  Samples3<S> gyro = noise<S>(rng, 6000, 0.05, 0.02);
+  const Eigen::Index planted = 2345;
+  gyro.middleRows(planted, 650) = noise<S>(rng, 650, 0.001, 0.02);
+  // Motion elsewhere: large rates, so the prefix sums grow large around the quiet window.
+  gyro.middleRows(4000, 2000) = noise<S>(rng, 2000, 6.0, 1.0);
+  const Window w = leastVarianceWindow(gyro);
+  CHECK(w.start == planted);
+  CHECK(w.length == 650);
+  CHECK(w.end() == planted + 650);
+  // Inside a search range that contains it, and with a range that excludes it.
+  CHECK(leastVarianceWindow(gyro, 650, 1000, 3500).start == planted);
+  const Window outside = leastVarianceWindow(gyro, 650, 3000, 6000);
+  CHECK(outside.start >= 3000);
+  CHECK(outside.end() <= 6000);
+}
+
+TEST_CASE_TEMPLATE("leastVarianceWindow equals a two-pass brute force", S, float, double) {
+  std::mt19937 rng(23);
+  for (int trial = 0; trial < 20; ++trial) {
+    // Large common offset (the cancellation case) with scales that vary along the series.
+    Samples3<S> x = noise<S>(rng, 300, 1.0, 50.0);
+    for (Eigen::Index i = 0; i < x.rows(); ++i) {
+      const double scale = 0.01 + 0.5 * (1.0 + std::sin(0.05 * double(i) + trial));
+      x.row(i) = ((x.row(i).array() - S(50)) * S(scale) + S(50)).matrix();
+    }
+    const Eigen::Index length = 10 + 3 * trial;
+    const Eigen::Index begin = trial, end = 300 - 2 * trial;
+    CHECK(leastVarianceWindow(x, length, begin, end).start == bruteForceLeastVariance(x, length, begin, end));
+  }
+}
+
+TEST_CASE_TEMPLATE("leastVarianceWindow: ties go to the earliest window; length 1 and whole range", S, float,
+                   double) {
+  const Samples3<S> flat = Samples3<S>::Constant(100, 3, S(0.25));
+  CHECK(leastVarianceWindow(flat, 10).start == 0);
+  CHECK(leastVarianceWindow(flat, 10, 30, 90).start == 30);
+  CHECK(leastVarianceWindow(flat, 1, 5, 6) == Window{5, 1});
+  CHECK(leastVarianceWindow(flat, 100) == Window{0, 100});
+}
+
+TEST_CASE_TEMPLATE("maxAxisVariance is the largest per-axis variance; Window overloads", S, float, double) {
+  Samples3<S> x(4, 3);
+  // Per-axis N-1 variances of {1,2,3,4} = 5/3, {0,0,0,4} = 4, {2,2,2,2} = 0.
+  x << 1, 0, 2, 2, 0, 2, 3, 0, 2, 4, 4, 2;
+  CHECK(double(maxAxisVariance(x, 0, 4)) == doctest::Approx(4.0).epsilon(tol<S>(1e-15, 1e-6)));
+  IMUJOINT_CHECK_NEAR(windowVariance(x, Window{0, 4}), Vec3<S>(S(5.0 / 3.0), S(4), S(0)), tol<S>(1e-15, 1e-6));
+  IMUJOINT_CHECK_NEAR(windowMean(x, Window{1, 2}), Vec3<S>(S(2.5), S(0), S(2)), tol<S>(1e-15, 1e-6));
+}
+
+// ---- Ns window ---------------------------------------------------------------
+
+TEST_CASE_TEMPLATE("Ns: motion start and the last window stable for both IMUs are the planted ones", S, float,
+                   double) {
+  std::mt19937 rng(29);
+  const Eigen::Index n = 4000, motion = 3000;
+  Imu<S> thigh = stationaryImu<S>(rng, n, Eigen::Vector3d(1, 0.2, 0.1));
+  Imu<S> shank = stationaryImu<S>(rng, n, Eigen::Vector3d(-0.3, 1, 0.2));
+  addMotion(thigh, motion, 0.0);
+  addMotion(shank, motion, 1.0);
+  // A short twitch (5 samples < motionMinSamples) long before: not the motion start.
+  thigh.gyro.middleRows(1000, 5).setConstant(S(3));
+  // Just before the motion: the shank accelerometer is jolted in [2985, 2990),
+  // the thigh gyro moves in [2950, 2952). Stable for both: [2952, 2985) and
+  // [2990, 3000). The latter is too short for K = 20, so Ns = [2965, 2985).
+  shank.acc.middleRows(2985, 5) *= S(1.2);  // |a| about 11.8 m/s², outside 9.81 ± 0.5
+  thigh.gyro.middleRows(2950, 2).setConstant(S(0.2));
+
+  const StableWindowParams<S> params;
+  CHECK(detectMotionStart(thigh.gyro, shank.gyro, params) == motion);
+  CHECK(lastStableWindow(thigh.gyro, thigh.acc, shank.gyro, shank.acc, motion, params) == Window{2965, 20});
+  CHECK(initialGravityWindow(thigh.gyro, thigh.acc, shank.gyro, shank.acc, params) == Window{2965, 20});
+  // A shorter K fits in the last stretch.
+  StableWindowParams<S> shortK;
+  shortK.length = 8;
+  CHECK(initialGravityWindow(thigh.gyro, thigh.acc, shank.gyro, shank.acc, shortK) == Window{2992, 8});
+  // An explicit window is taken as it is.
+  IMUJOINT_CHECK_NEAR(windowMean(thigh.acc, Window{2965, 20}), windowMean(thigh.acc, 2965, 20), 0.0);
+}
+
+TEST_CASE_TEMPLATE("Ns: the motion may start on either IMU; a range limits the search", S, float, double) {
+  std::mt19937 rng(31);
+  Imu<S> a = stationaryImu<S>(rng, 2000, Eigen::Vector3d(0, 0, 1));
+  Imu<S> b = stationaryImu<S>(rng, 2000, Eigen::Vector3d(0, 1, 0));
+  addMotion(b, 1500, 0.0);  // only the second IMU moves
+  const StableWindowParams<S> params;
+  CHECK(detectMotionStart(a.gyro, b.gyro, params) == 1500);
+  CHECK(lastStableWindow(a.gyro, a.acc, b.gyro, b.acc, 1500, params) == Window{1480, 20});
+  // Motion starting before the range begins: the range's first sample is the start.
+  CHECK(detectMotionStart(a.gyro, b.gyro, params, 1600) == 1600);
+}
+
+// ---- bad input: one test per case -------------------------------------------
+
+TEST_CASE("leastVarianceWindow rejects samples without 3 columns") {
+  CHECK_THROWS_WITH_AS(leastVarianceWindow(Eigen::MatrixXd::Zero(700, 2)), doctest::Contains("2 columns, expected 3"),
+                       Error);
+}
+
+TEST_CASE("leastVarianceWindow rejects an empty series") {
+  CHECK_THROWS_WITH_AS(leastVarianceWindow(Samples3<double>(0, 3), 10), doctest::Contains("0 samples"), Error);
+}
+
+TEST_CASE("leastVarianceWindow rejects a window longer than the data or the range") {
+  const Samples3<double> x = Samples3<double>::Zero(600, 3);
+  CHECK_THROWS_WITH_AS(leastVarianceWindow(x), doctest::Contains("window length 650 does not fit"), Error);
+  CHECK_THROWS_WITH_AS(leastVarianceWindow(x, 100, 550, 600), doctest::Contains("range [550, 600) of 50 samples"),
+                       Error);
+  CHECK_THROWS_WITH_AS(leastVarianceWindow(x, 0), doctest::Contains("window length 0"), Error);
+}
+
+TEST_CASE("leastVarianceWindow rejects an invalid search range") {
+  const Samples3<double> x = Samples3<double>::Zero(100, 3);
+  CHECK_THROWS_WITH_AS(leastVarianceWindow(x, 10, 50, 40), doctest::Contains("search range [50, 40) is invalid"), Error);
+  CHECK_THROWS_WITH_AS(leastVarianceWindow(x, 10, 0, 101), doctest::Contains("expected 0 <= begin < end <= samples"),
+                       Error);
+  CHECK_THROWS_WITH_AS(leastVarianceWindow(x, 10, -1), doctest::Contains("search range [-1, 100)"), Error);
+}
+
+TEST_CASE("leastVarianceWindow names a non-finite sample") {
+  Samples3<double> x = Samples3<double>::Zero(100, 3);
+  x(42, 1) = std::nan("");
+  CHECK_THROWS_WITH_AS(leastVarianceWindow(x, 10), doctest::Contains("at sample 42, column 1"), Error);
+}
+
+TEST_CASE("lastStableWindow rejects K larger than the range before the motion") {
+  const Samples3<double> g = Samples3<double>::Zero(100, 3);
+  const Samples3<double> a = Samples3<double>::Constant(100, 3, 9.81 / std::sqrt(3.0));
+  CHECK_THROWS_WITH_AS(lastStableWindow(g, a, g, a, 15, StableWindowParams<double>{}),
+                       doctest::Contains("K = 20 samples is longer than the search range [0, 15)"), Error);
+}
+
+TEST_CASE("lastStableWindow: no stable window found is a clear error") {
+  const Samples3<double> g = Samples3<double>::Zero(100, 3);
+  Samples3<double> a = Samples3<double>::Constant(100, 3, 9.81 / std::sqrt(3.0));
+  Samples3<double> moving = a;
+  for (Eigen::Index i = 0; i < 100; i += 15) moving.row(i) *= 1.2;  // a jolt every 15 samples < K = 20
+  CHECK_THROWS_WITH_AS(lastStableWindow(g, a, g, moving, 100, StableWindowParams<double>{}),
+                       doctest::Contains("no stable window found"), Error);
+}
+
+TEST_CASE("lastStableWindow rejects series of different lengths") {
+  const Samples3<double> g = Samples3<double>::Zero(100, 3);
+  const Samples3<double> a = Samples3<double>::Constant(99, 3, 5.0);
+  CHECK_THROWS_WITH_AS(lastStableWindow(g, a, g, a, 50, StableWindowParams<double>{}),
+                       doctest::Contains("have 100/99/100/99 samples"), Error);
+}
+
+TEST_CASE("lastStableWindow rejects a motion start outside the data") {
+  const Samples3<double> g = Samples3<double>::Zero(100, 3);
+  CHECK_THROWS_WITH_AS(lastStableWindow(g, g, g, g, 101, StableWindowParams<double>{}),
+                       doctest::Contains("expected 0 <= begin < motionStart <= samples"), Error);
+}
+
+TEST_CASE("lastStableWindow names a non-finite sample") {
+  const Samples3<double> g = Samples3<double>::Zero(100, 3);
+  Samples3<double> a = Samples3<double>::Constant(100, 3, 9.81 / std::sqrt(3.0));
+  a(61, 0) = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH_AS(lastStableWindow(g, g, g, a, 100, StableWindowParams<double>{}),
+                       doctest::Contains("acc2: non-finite value inf at sample 61, column 0"), Error);
+}
+
+TEST_CASE("detectMotionStart: no motion is a clear error") {
+  const Samples3<double> g = Samples3<double>::Zero(100, 3);
+  CHECK_THROWS_WITH_AS(detectMotionStart(g, g, StableWindowParams<double>{}), doctest::Contains("no motion in [0, 100)"),
+                       Error);
+}
+
+TEST_CASE("initialGravityWindow: motion from the first sample leaves no window") {
+  const Samples3<double> g = Samples3<double>::Constant(100, 3, 2.0);
+  CHECK_THROWS_WITH_AS(initialGravityWindow(g, g, g, g, StableWindowParams<double>{}),
+                       doctest::Contains("motion starts at the first sample 0"), Error);
+}
+
+TEST_CASE("StableWindowParams are validated") {
+  const Samples3<double> g = Samples3<double>::Zero(100, 3);
+  StableWindowParams<double> p;
+  p.length = 0;
+  CHECK_THROWS_WITH_AS(detectMotionStart(g, g, p), doctest::Contains("StableWindowParams.length = 0"), Error);
+  StableWindowParams<double> q;
+  q.gyroThreshold = std::nan("");
+  CHECK_THROWS_WITH_AS(detectMotionStart(g, g, q), doctest::Contains("gyroThreshold"), Error);
+  StableWindowParams<double> r;
+  r.accRestNorm = 0;
+  CHECK_THROWS_WITH_AS(detectMotionStart(g, g, r), doctest::Contains("accRestNorm"), Error);
+}
