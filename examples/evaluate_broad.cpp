@@ -1,0 +1,118 @@
+// evaluate_broad DIR: runs every orientation method of imujoint on every BROAD
+// trial CSV in DIR (columns t_s, gyr_*, acc_*, opt_q*, movement; see
+// shared/data/broad/README.md and docs/eskf-evaluation.md) and prints a
+// markdown table of the inclination RMSE (deg) per trial and method, with
+// VQF's published-here figure beside ours.
+//
+// Metric (BROAD): inclination error = angle between the estimated and the
+// optical "up" axis in the body frame (up = q⁻¹·e_z for q sensor -> ENU);
+// RMSE over samples with movement == 1 and a finite optical quaternion.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <imujoint/error_state_kalman.hpp>
+#include <imujoint/io/orient_csv.hpp>
+#include <imujoint/sora_rotation.hpp>
+
+namespace {
+
+using namespace imujoint;
+
+// VQF (6D, default parameters) on the five shared trials, measured on this
+// machine (shared/data/broad/README.md), keyed by the trial number.
+const std::map<std::string, double> kVqf = {{"02", 0.43}, {"07", 1.02}, {"11", 0.42}, {"16", 0.54}, {"25", 0.38}};
+constexpr double kVqfMean = 0.56;
+
+double rateFromTime(const Series<double>& t) {
+  std::vector<double> d;
+  for (Eigen::Index i = 1; i < t.size(); ++i) d.push_back(t(i) - t(i - 1));
+  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+  return 1.0 / d[d.size() / 2];
+}
+
+// Up axis in the body frame for each sample, per method.
+Samples3<double> runEskf(EskfMode mode, const io::OrientInput& in, double ts) {
+  ErrorStateKalmand::Params p;
+  p.mode = mode;
+  ErrorStateKalmand f(p, ts);
+  return f.batch(in.gyro, in.acc).up;
+}
+
+// Pure gyro integration with SORA (eqs. 5-7) from the first accelerometer tilt.
+Samples3<double> runSora(const io::OrientInput& in, double ts) {
+  Samples3<double> up(in.gyro.rows(), 3);
+  Quat<double> q = Quat<double>::FromTwoVectors(in.acc.row(0).transpose(), Eigen::Vector3d::UnitZ());
+  for (Eigen::Index i = 0; i < in.gyro.rows(); ++i) {
+    if (i > 0 && in.gyro.row(i).allFinite()) q = (q * SoraRotation<double>(in.gyro.row(i).transpose(), ts).quaternion()).normalized();
+    up.row(i) = (q.conjugate() * Eigen::Vector3d::UnitZ()).transpose();
+  }
+  return up;
+}
+
+double inclinationRmse(const Samples3<double>& up, const Eigen::MatrixXd& truth) {
+  double sum = 0;
+  long n = 0;
+  for (Eigen::Index i = 0; i < up.rows(); ++i) {
+    if (truth(i, 4) != 1.0 || !truth.row(i).head<4>().allFinite()) continue;
+    const Quat<double> qOpt(truth(i, 0), truth(i, 1), truth(i, 2), truth(i, 3));
+    const Eigen::Vector3d upOpt = qOpt.normalized().conjugate() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d e = up.row(i).transpose();
+    const double angle = std::atan2(e.cross(upOpt).norm(), e.dot(upOpt));
+    sum += angle * angle;
+    ++n;
+  }
+  return n > 0 ? std::sqrt(sum / double(n)) * kDegPerRad : std::nan("");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: evaluate_broad DIR   (DIR holds BROAD trial CSVs)\n");
+    return 2;
+  }
+  try {
+    std::vector<std::filesystem::path> files;
+    for (const auto& e : std::filesystem::directory_iterator(argv[1]))
+      if (e.path().extension() == ".csv") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    IMUJOINT_CHECK(!files.empty(), argv[1], ": no *.csv files; expected BROAD trial CSVs");
+    std::printf("| trial | imufilter (MATLAB defaults) | robust | sora (gyro only) | VQF |\n");
+    std::printf("|---|---:|---:|---:|---:|\n");
+    double sums[3] = {0, 0, 0};
+    double vqfSum = 0;
+    int vqfCount = 0;
+    for (const auto& file : files) {
+      const io::OrientInput in = io::readOrientCsv(file.string());
+      const Eigen::MatrixXd truth =
+          io::readCsvColumns(file.string(), {"opt_qw", "opt_qx", "opt_qy", "opt_qz", "movement"});
+      const double ts = 1.0 / rateFromTime(in.time);
+      const double r[3] = {inclinationRmse(runEskf(EskfMode::Imufilter, in, ts), truth),
+                           inclinationRmse(runEskf(EskfMode::Robust, in, ts), truth),
+                           inclinationRmse(runSora(in, ts), truth)};
+      const std::string stem = file.stem().string();
+      const auto v = kVqf.find(stem.substr(0, 2));
+      char vqf[32] = "–";
+      if (v != kVqf.end()) {
+        std::snprintf(vqf, sizeof vqf, "%.2f", v->second);
+        vqfSum += v->second;
+        ++vqfCount;
+      }
+      std::printf("| %s | %.2f | %.2f | %.2f | %s |\n", stem.c_str(), r[0], r[1], r[2], vqf);
+      for (int k = 0; k < 3; ++k) sums[k] += r[k];
+    }
+    const double n = double(files.size());
+    std::printf("| **mean** | **%.2f** | **%.2f** | **%.2f** | **%.2f** |\n", sums[0] / n, sums[1] / n, sums[2] / n,
+                vqfCount == int(files.size()) && vqfCount == 5 ? kVqfMean : (vqfCount ? vqfSum / vqfCount : std::nan("")));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
