@@ -33,8 +33,9 @@ constexpr RotationForm kForms[] = {RotationForm::Matrix, RotationForm::Quaternio
 
 TEST_CASE_TEMPLATE("one step is eq. 4 with the SORA matrix of eq. 7 (row vector times R)", S, float, double) {
   std::mt19937 rng(3);
-  std::uniform_real_distribution<double> rate(0.0, 30.0);
-  for (int i = 0; i < 300; ++i) {
+  // Up to 80 rad/s: φ/2 up to 0.4 rad, both sides of the kernel's polynomial/libm switch at 0.25.
+  std::uniform_real_distribution<double> rate(0.0, 80.0);
+  for (int i = 0; i < 1000; ++i) {
     const Vec3<S> omega = test::randomUnitVector<S>(rng) * S(rate(rng) * (i % 3 == 0 ? 1e-6 : 1.0));
     const Vec3<S> g0 = test::randomUnitVector<S>(rng) * S(9.81);
     const S ts = S(0.01);
@@ -49,6 +50,25 @@ TEST_CASE_TEMPLATE("one step is eq. 4 with the SORA matrix of eq. 7 (row vector 
     q.update(omega);
     const Vec3<S> expectedQ = sora.quaternion().conjugate() * g0;
     IMUJOINT_CHECK_NEAR(q.gravity(), expectedQ, tol<S>(1e-14, 1e-6));
+  }
+}
+
+TEST_CASE_TEMPLATE("one step is exact on both sides of φ/2 = 0.25 (polynomial vs sin/cos)", S, float, double) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.4, -0.1, 0.9).normalized();
+  const Eigen::Vector3d g0 = Eigen::Vector3d(1.0, 9.0, -3.0);
+  for (double half : {1e-300, 1e-20, 1e-8, 1e-3, 0.1, 0.2499999, 0.25, 0.2500001, 0.3, 1.0, 3.0}) {
+    CAPTURE(half);
+    const double ts = 0.01;
+    const Vec3<S> omega = (axis * (2.0 * half / ts)).cast<S>();
+    // Independent truth: Eigen's AngleAxis in double, about the rounded ω actually passed.
+    const Eigen::Vector3d w = omega.template cast<double>();
+    const Eigen::Vector3d expected = Eigen::AngleAxisd(-w.norm() * double(S(ts)), w.normalized()) * g0;
+    for (RotationForm form : kForms) {
+      auto t = makeTracker<S>(form, S(ts), g0.cast<S>());
+      t.update(omega);
+      // A few roundings (~8 eps) of |g|: the terms of eq. 7 reach |g| in size at large angles.
+      IMUJOINT_CHECK_NEAR(t.gravity().template cast<double>(), expected, tol<S>(2e-15, 1e-6));
+    }
   }
 }
 

@@ -15,6 +15,7 @@
 /// Constant rate: with ω constant (axis u, rate |ω|), every R[n] is the same
 /// rotation by |ω|·Ts about u, so after n samples g_col[n] = Rot(u, -|ω|·n·Ts)·g_col[0].
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <type_traits>
 
@@ -48,24 +49,49 @@ struct GravityTrackerParams {
 
 namespace detail {
 
+/// Horner evaluation of c[0] + c[1]·x + ... + c[N-1]·x^(N-1).
+template <class Scalar, std::size_t N>
+inline Scalar horner(const double (&c)[N], Scalar x) {
+  Scalar r = Scalar(c[N - 1]);
+  for (std::size_t k = N - 1; k-- > 0;) r = r * x + Scalar(c[k]);
+  return r;
+}
+
 /// The half-angle sine/cosine of the rotation vector rv and the factor
-/// sinc(φ/2) = sin(φ/2)/(φ/2): one sin and one cos (GCC fuses them into sincos)
-/// serve both forms, and no 0/0 appears at ω = 0.
+/// sinc(φ/2) = sin(φ/2)/(φ/2), shared by both forms (and by eq. 7 through
+/// sin φ = 2·sin(φ/2)·cos(φ/2), 1 - cos φ = 2·sin²(φ/2)).
+///
+/// Why a polynomial: per gyro sample φ/2 = |ω|·Ts/2 is small (0.1 rad at
+/// 20 rad/s and 100 Hz), and for |φ/2| <= 0.25 the Taylor series of sinc and
+/// cos in h² = (φ/2)², cut where the first dropped term is below half an ulp
+/// (double: h¹⁰ for sinc, h¹² for cos; float: h⁶ and h⁸), give the same values as
+/// std::sin/std::cos to rounding at a fraction of the cost of a sincos call, exactly
+/// 1 at ω = 0 and with no 0/0. Larger angles use std::sin/std::cos.
 template <class Scalar>
 struct SoraHalfAngle {
   Scalar sinHalf, cosHalf, sincHalf;
 
   explicit SoraHalfAngle(const Vec3<Scalar>& rv) {
+    // 1/(2k+1)! and 1/(2k)! with alternating signs.
+    static constexpr double kSincD[] = {1.0, -1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800};
+    static constexpr double kCosD[] = {1.0,          -1.0 / 2,       1.0 / 24,         -1.0 / 720,
+                                       1.0 / 40320, -1.0 / 3628800, 1.0 / 479001600};
+    static constexpr double kSincF[] = {1.0, -1.0 / 6, 1.0 / 120, -1.0 / 5040};
+    static constexpr double kCosF[] = {1.0, -1.0 / 2, 1.0 / 24, -1.0 / 720, 1.0 / 40320};
     const Scalar half = Scalar(0.5) * rv.norm();
-    sinHalf = std::sin(half);
-    cosHalf = std::cos(half);
-    // Below eps^(1/4) the Taylor series 1 - x²/6 + x⁴/120 is exact to rounding
-    // (and exactly 1 at 0). The threshold is a compile-time constant so the hot path has no static guard.
-    constexpr Scalar kTaylorBelow = std::is_same_v<Scalar, float> ? Scalar(0.0187) : Scalar(1.2e-4);
-    if (half < kTaylorBelow) {
+    if (half <= Scalar(0.25)) {
       const Scalar h2 = half * half;
-      sincHalf = Scalar(1) - h2 / Scalar(6) + h2 * h2 / Scalar(120);
+      if constexpr (std::is_same_v<Scalar, float>) {
+        sincHalf = horner(kSincF, h2);
+        cosHalf = horner(kCosF, h2);
+      } else {
+        sincHalf = horner(kSincD, h2);
+        cosHalf = horner(kCosD, h2);
+      }
+      sinHalf = half * sincHalf;
     } else {
+      sinHalf = std::sin(half);
+      cosHalf = std::cos(half);
       sincHalf = sinHalf / half;
     }
   }
