@@ -57,7 +57,7 @@ inline Scalar horner(const double (&c)[N], Scalar x) {
   return r;
 }
 
-/// The half-angle sine/cosine of the rotation vector rv and the factor
+/// The half-angle cosine of the rotation vector rv and the factor
 /// sinc(φ/2) = sin(φ/2)/(φ/2), shared by both forms (and by eq. 7 through
 /// sin φ = 2·sin(φ/2)·cos(φ/2), 1 - cos φ = 2·sin²(φ/2)).
 ///
@@ -69,7 +69,9 @@ inline Scalar horner(const double (&c)[N], Scalar x) {
 /// 1 at ω = 0 and with no 0/0. Larger angles use std::sin/std::cos.
 template <class Scalar>
 struct SoraHalfAngle {
-  Scalar sinHalf, cosHalf, sincHalf;
+  Scalar halfSquared;  ///< (φ/2)²
+  Scalar cosHalf;      ///< cos(φ/2)
+  Scalar sincHalf;     ///< sin(φ/2)/(φ/2); sin²(φ/2) = halfSquared·sincHalf²
 
   explicit SoraHalfAngle(const Vec3<Scalar>& rv) {
     // 1/(2k+1)! and 1/(2k)! with alternating signs.
@@ -78,21 +80,20 @@ struct SoraHalfAngle {
                                        1.0 / 40320, -1.0 / 3628800, 1.0 / 479001600};
     static constexpr double kSincF[] = {1.0, -1.0 / 6, 1.0 / 120, -1.0 / 5040};
     static constexpr double kCosF[] = {1.0, -1.0 / 2, 1.0 / 24, -1.0 / 720, 1.0 / 40320};
-    const Scalar half = Scalar(0.5) * rv.norm();
-    if (half <= Scalar(0.25)) {
-      const Scalar h2 = half * half;
+    // The polynomial needs only (φ/2)² = |rv|²/4: no square root on the common path.
+    halfSquared = Scalar(0.25) * rv.squaredNorm();
+    if (halfSquared <= Scalar(0.0625)) {  // φ/2 <= 0.25
       if constexpr (std::is_same_v<Scalar, float>) {
-        sincHalf = horner(kSincF, h2);
-        cosHalf = horner(kCosF, h2);
+        sincHalf = horner(kSincF, halfSquared);
+        cosHalf = horner(kCosF, halfSquared);
       } else {
-        sincHalf = horner(kSincD, h2);
-        cosHalf = horner(kCosD, h2);
+        sincHalf = horner(kSincD, halfSquared);
+        cosHalf = horner(kCosD, halfSquared);
       }
-      sinHalf = half * sincHalf;
     } else {
-      sinHalf = std::sin(half);
+      const Scalar half = Scalar(0.5) * rv.norm();
       cosHalf = std::cos(half);
-      sincHalf = sinHalf / half;
+      sincHalf = std::sin(half) / half;
     }
   }
 };
@@ -106,7 +107,7 @@ inline Vec3<Scalar> gravityStepMatrix(const Vec3<Scalar>& g, const Vec3<Scalar>&
   const SoraHalfAngle<Scalar> h(rv);
   const Scalar a = h.sincHalf * h.cosHalf;                      // sin φ/φ = 2 sin(φ/2) cos(φ/2)/φ
   const Scalar b = Scalar(0.5) * h.sincHalf * h.sincHalf;       // (1 - cos φ)/φ² = 2 sin²(φ/2)/φ²
-  const Scalar c = Scalar(1) - Scalar(2) * h.sinHalf * h.sinHalf;  // cos φ, accurate for small φ
+  const Scalar c = Scalar(1) - Scalar(4) * h.halfSquared * b;  // cos φ = 1 - 2 sin²(φ/2), accurate for small φ
   const Scalar x = rv.x(), y = rv.y(), z = rv.z();
   const Scalar r11 = c + b * x * x, r12 = b * x * y - a * z, r13 = b * x * z + a * y;
   const Scalar r21 = b * x * y + a * z, r22 = c + b * y * y, r23 = b * y * z - a * x;
