@@ -5,6 +5,7 @@
 #include "imujoint/core/types.hpp"
 #include "imujoint/calibration.hpp"
 #include "imujoint/sora_rotation.hpp"
+#include "imujoint/error_state_kalman.hpp"
 #include "imujoint/gravity_tracker.hpp"
 #include "imujoint/detrend.hpp"
 #include "imujoint/joint_angle.hpp"
