@@ -14,27 +14,36 @@
 ///   initialised()
 ///   state() / setState(State)      the whole state, plain data
 ///
-/// Design (docs/robust-eskf.md):
-///  1. strapdown: the gyro (offset removed) is integrated into q_I, body -> a
-///     quasi-inertial frame I that drifts only slowly (by the offset error);
-///  2. gravity reference: each accelerometer sample is rotated into I and
-///     low-passed there; linear acceleration is the derivative of a bounded
-///     velocity, so its mean in an inertial frame vanishes while gravity's does
-///     not. Samples whose magnitude or innovation is implausible get less weight;
-///  3. tilt: q_E (I -> global, about horizontal axes only) is corrected so the
-///     low-passed gravity points up; output q = q_E * q_I;
-///  4. gyro offset: a Kalman filter over the offset, fed at rest by the gyro
-///     itself (rest = low gyro and accelerometer deviation for a while).
+/// Design (docs/robust-eskf.md has the equations and the evidence):
+///  1. Strapdown: the gyro, less its offset, is integrated into q_I: body -> a
+///     quasi-inertial frame I that drifts only by the gyro errors.
+///  2. Gravity reference: every accelerometer sample is rotated into I and
+///     low-passed there (three equal first-order stages). Linear acceleration is
+///     the derivative of a bounded velocity, so its mean over seconds in an
+///     inertial frame vanishes while gravity's does not: the low-passed vector is
+///     gravity. Its gain comes from a scalar Kalman filter: the reference
+///     direction random-walks by the gyro error (offset uncertainty at rest, plus
+///     an uncertainty that grows with the angle turned through, for scale and
+///     misalignment errors), against a fixed linear-acceleration noise, and a
+///     smaller one at rest. So the time constant shortens when the sensor turns
+///     fast (the gyro is then the weak part) and is long otherwise.
+///  3. Tilt: q_E (I -> global, rotations about horizontal axes only) is turned
+///     each sample so that the reference points up; output q = q_E * q_I.
+///  4. Gyro offset: at rest (gyro and accelerometer within thresholds of their
+///     low-pass for a while) the low-passed gyro is the offset. In motion the
+///     tilt corrections, mapped back to the body frame, are integrated into a
+///     motion drift rate (the integral part of a PI loop; only its horizontal
+///     part is observable, which the mapping respects), released again at rest.
 #include <cmath>
 
 #include "imujoint/core/checks.hpp"
-#include "imujoint/core/rotation.hpp"
 #include "imujoint/core/types.hpp"
 
 namespace imujoint::detail {
 
-/// The smallest rotation taking the unit vector u to +z (its axis u x z is horizontal, so it adds no
-/// heading): [sqrt((1+u_z)/2), (u_y, -u_x, 0)/(2w)]; a half turn about x when u points straight down.
+/// The smallest rotation taking the unit vector u to +z. Its axis u x z is
+/// horizontal, so it adds no heading: [sqrt((1+u_z)/2), (u_y, -u_x, 0)/(2w)];
+/// a half turn about x when u points straight down.
 template <class Scalar>
 inline Quat<Scalar> tiltToUp(const Vec3<Scalar>& u) {
   const Scalar c = (Scalar(1) + u.z()) / Scalar(2);
@@ -44,33 +53,65 @@ inline Quat<Scalar> tiltToUp(const Vec3<Scalar>& u) {
   return Quat<Scalar>(w, u.y() * h, -u.x() * h, Scalar(0));
 }
 
+/// Unit quaternion of a rotation vector, exp(rv) = [cos(φ/2), sin(φ/2)/φ · rv]: a Taylor series for the
+/// small per-sample angles of the hot path (|φ/2| < 0.1: the first omitted terms are below 3e-17), the
+/// library functions otherwise.
+template <class Scalar>
+inline Quat<Scalar> expSmall(const Vec3<Scalar>& rv) {
+  const Scalar h2 = rv.squaredNorm() / Scalar(4);  // (φ/2)²
+  Scalar c, s;                                      // cos(φ/2), sin(φ/2)/(φ/2)
+  if (h2 < Scalar(0.01)) {
+    c = Scalar(1) - h2 / Scalar(2) * (Scalar(1) - h2 / Scalar(12) * (Scalar(1) - h2 / Scalar(30) * (Scalar(1) - h2 / Scalar(56))));
+    s = Scalar(1) - h2 / Scalar(6) * (Scalar(1) - h2 / Scalar(20) * (Scalar(1) - h2 / Scalar(42) * (Scalar(1) - h2 / Scalar(72))));
+  } else {
+    const Scalar h = std::sqrt(h2);
+    c = std::cos(h);
+    s = std::sin(h) / h;
+  }
+  const Vec3<Scalar> v = (s / Scalar(2)) * rv;
+  return Quat<Scalar>(c, v.x(), v.y(), v.z());
+}
+
+/// Brings a quaternion that is unit up to rounding back to unit length without a square root
+/// (one Newton step for 1/|q|: exact to O((|q|²-1)²)).
+template <class Scalar>
+inline void renormalise(Quat<Scalar>& q) {
+  q.coeffs() *= (Scalar(3) - q.squaredNorm()) / Scalar(2);
+}
+
 template <class Scalar>
 struct RobustEskfParams {
-  /// [s] time constant of the gravity reference (the accelerometer low-passed in the quasi-inertial frame)
-  /// while not rotating. Longer rejects more linear acceleration, shorter follows gyro drift faster. Default 6.
+  /// [s] time constant of the gravity reference in motion while not turning: the sum of its three
+  /// stages. Longer rejects more linear acceleration, shorter follows gyro errors faster. Default 6.
   Scalar tauAcc = Scalar(6);
-  /// [rad/s] angular rate at which gyro scale/misalignment errors drift the quasi-inertial frame as fast as the
-  /// offset uncertainty does at rest: the reference time constant shrinks by sqrt(1 + |w|²/rateRef²).
-  /// Default 5 rad/s (≈ 290 °/s, i.e. ~0.1–0.5 % scale error of a MEMS gyro against ~0.01 °/s offset drift).
+  /// [s] time constant of the gravity reference at rest (the accelerometer then measures gravity
+  /// only, up to its noise). Default 1.
+  Scalar tauAccRest = Scalar(1);
+  /// [rad/s] turn rate at which the uncertainty the gyro's scale/misalignment errors add to the
+  /// quasi-inertial frame equals the offset's: the process noise is q0·(1 + |w|/rateRef), i.e. it
+  /// grows with the angle turned through. Default 5 rad/s (≈ 290 °/s).
   Scalar rateRef = Scalar(5);
-  /// [s] integral time of the drift-rate estimate of the quasi-inertial frame (0: off). Default 10.
+  /// [s] integral time of the motion drift rate (the gyro offset seen in motion, from the tilt
+  /// corrections); 0 turns it off. Default 10.
   Scalar tauDrift = Scalar(10);
-  /// [rad/s] rest: largest deviation of the gyro from its low-passed value. Default 2 °/s.
+  /// [rad/s] rest: largest deviation of a gyro sample from the low-passed gyro. Default 2 °/s.
   Scalar restGyroThreshold = Scalar(2 * kRadPerDeg);
-  /// [m/s²] rest: largest deviation of the accelerometer from its low-passed value. Default 0.5.
+  /// [m/s²] rest: largest deviation of an accelerometer sample from the low-passed one. Default 0.5.
   Scalar restAccThreshold = Scalar(0.5);
   /// [s] time both deviations must stay below threshold before rest is declared. Default 1.5.
   Scalar restMinTime = Scalar(1.5);
-  /// [s] time constant of the low-pass of gyro and accelerometer used by rest detection. Default 0.5.
+  /// [s] time constant of the gyro/accelerometer low-pass used for rest detection. Default 0.5.
   Scalar tauRest = Scalar(0.5);
-  /// [s] time constant with which the offset follows the low-passed gyro at rest. Default 3.
+  /// [s] time constant with which the offset follows the low-passed gyro at rest (and the motion
+  /// drift rate is released). Default 3.
   Scalar tauBiasRest = Scalar(3);
 
   void validate() const {
     checkPositive(tauAcc, "tauAcc", " s");
+    checkPositive(tauAccRest, "tauAccRest", " s");
     checkPositive(rateRef, "rateRef", " rad/s");
     IMUJOINT_CHECK(std::isfinite(tauDrift) && tauDrift >= Scalar(0), "RobustEskfParams.tauDrift = ", tauDrift,
-                   " s, expected finite and >= 0 (0 turns drift estimation off)");
+                   " s, expected finite and >= 0 (0 turns the motion drift estimate off)");
     checkPositive(restGyroThreshold, "restGyroThreshold", " rad/s");
     checkPositive(restAccThreshold, "restAccThreshold", " m/s^2");
     IMUJOINT_CHECK(std::isfinite(restMinTime) && restMinTime >= Scalar(0), "RobustEskfParams.restMinTime = ",
@@ -91,16 +132,17 @@ class RobustEskf {
 public:
   using Params = RobustEskfParams<Scalar>;
   struct State {
-    Quat<Scalar> qI = Quat<Scalar>::Identity();  ///< body -> quasi-inertial frame I
-    Quat<Scalar> qE = Quat<Scalar>::Identity();  ///< I -> global (tilt correction)
-    Vec3<Scalar> acc1 = Vec3<Scalar>::Zero();    ///< first low-pass stage of the accelerometer in I, m/s²
-    Vec3<Scalar> acc2 = Vec3<Scalar>::Zero();    ///< second stage: the gravity reference in I, m/s²
-    Scalar accVar = Scalar(0);                   ///< [rad²] variance of the gravity reference direction
-    Vec3<Scalar> gyroBias = Vec3<Scalar>::Zero();  ///< rad/s
-    Vec3<Scalar> drift = Vec3<Scalar>::Zero();     ///< rad/s, drift rate of I seen in motion (in I)
-    Vec3<Scalar> restGyro = Vec3<Scalar>::Zero();  ///< low-passed gyro, rad/s
-    Vec3<Scalar> restAcc = Vec3<Scalar>::Zero();   ///< low-passed accelerometer, m/s²
-    Scalar restTime = Scalar(0);                   ///< [s] time both deviations stayed below threshold
+    Quat<Scalar> qI = Quat<Scalar>::Identity();     ///< body -> quasi-inertial frame I
+    Quat<Scalar> qE = Quat<Scalar>::Identity();     ///< I -> global: the tilt correction
+    Vec3<Scalar> stage1 = Vec3<Scalar>::Zero();     ///< gravity reference, first low-pass stage (in I), m/s²
+    Vec3<Scalar> stage2 = Vec3<Scalar>::Zero();     ///< second stage, m/s²
+    Vec3<Scalar> gravityI = Vec3<Scalar>::Zero();   ///< third stage: the gravity reference in I, m/s²
+    Scalar refVariance = Scalar(0);                 ///< Kalman variance of the reference (units of q0·s)
+    Vec3<Scalar> gyroBias = Vec3<Scalar>::Zero();   ///< rad/s, offset measured at rest
+    Vec3<Scalar> motionDrift = Vec3<Scalar>::Zero();  ///< rad/s, extra offset seen in motion
+    Vec3<Scalar> restGyro = Vec3<Scalar>::Zero();   ///< low-passed gyro, rad/s
+    Vec3<Scalar> restAcc = Vec3<Scalar>::Zero();    ///< low-passed accelerometer, m/s²
+    Scalar restTime = Scalar(0);                    ///< [s] time both deviations stayed below threshold
     bool rest = false;
     bool initialised = false;
   };
@@ -108,14 +150,16 @@ public:
   RobustEskf(const Params& params, Scalar ts) : params_(params), ts_(ts) {
     params_.validate();
     checkSampleTime(ts, "RobustEskf: sample time");
-    // two cascaded first-order stages, each tau/2: critically damped, total time constant tauAcc
-    // Kalman form of the low-pass: the reference direction random-walks by the gyro error (rest drift q0 per
-    // second, plus (scale·|w|)² when rotating); measurement noise r per sample. At rest the steady gain is
-    // ts/(tauAcc/2) per stage, which fixes r/q0 = (tauAcc/2)² / ts² ... choose q0 = 1 rad²/s (only the ratio matters).
-    q0_ = ts;
-    invRateRef2_ = Scalar(1) / (params_.rateRef * params_.rateRef);
-    rAcc_ = (params_.tauAcc / Scalar(2)) * (params_.tauAcc / Scalar(2)) / ts;
-    kDrift_ = params_.tauDrift > Scalar(0) ? ts / params_.tauDrift : Scalar(0);
+    // Scalar Kalman filter of the reference: variance += q0·ts·(1 + |w|/rateRef) per sample, gain
+    // k = P/(P + r). Only the ratio r/q0 matters (q0 = 1): with a constant q the steady gain is
+    // k ≈ ts·sqrt(q0/(r·ts)), so r = tauStage²/ts makes each stage a first-order low-pass of time
+    // constant tauStage = tau/3 (the same in seconds at any sample rate).
+    const Scalar stageMotion = params_.tauAcc / Scalar(3);
+    const Scalar stageRest = params_.tauAccRest / Scalar(3);
+    rMotion_ = stageMotion * stageMotion / ts;
+    rRest_ = stageRest * stageRest / ts;
+    invRateRef_ = Scalar(1) / params_.rateRef;
+    kDrift_ = params_.tauDrift > Scalar(0) ? Scalar(1) / params_.tauDrift : Scalar(0);
     kRest_ = Scalar(1) - std::exp(-ts / params_.tauRest);
     kBiasRest_ = Scalar(1) - std::exp(-ts / params_.tauBiasRest);
   }
@@ -125,66 +169,77 @@ public:
   void update(const Vec3<Scalar>& gyro, const Vec3<Scalar>& acc) {
     State& s = state_;
     if (!s.initialised) {
-      s = State{};
-      s.qI = tiltToUp<Scalar>(acc.normalized());
-      s.acc1 = s.acc2 = s.qI * acc;
-      s.accVar = q0_ * Scalar(1e6);
-      s.restGyro = gyro;
-      s.restAcc = acc;
-      s.initialised = true;
+      initialise(gyro, acc);
       return;
     }
-    // 1. strapdown
-    s.qI = s.qI * expQuaternion<Scalar>((gyro - s.gyroBias) * ts_);
-    if (kDrift_ > Scalar(0)) {
-      const Vec3<Scalar> h = s.drift * (ts_ / Scalar(2));
-      s.qI = Quat<Scalar>(Scalar(1), h.x(), h.y(), h.z()) * s.qI;
-    }
-    s.qI.normalize();
-    // 2. gravity reference in I
+    // 1. strapdown, body frame increment
+    const Vec3<Scalar> rate = gyro - s.gyroBias - s.motionDrift;
+    s.qI = s.qI * expSmall<Scalar>(rate * ts_);
+    renormalise(s.qI);
+
+    // 2. gravity reference in I: Kalman gain from the gyro error model, three equal stages
+    s.refVariance += ts_ * (Scalar(1) + rate.norm() * invRateRef_);
+    const Scalar k = s.refVariance / (s.refVariance + (s.rest ? rRest_ : rMotion_));
+    s.refVariance *= Scalar(1) - k;
     const Vec3<Scalar> accI = s.qI * acc;
-    const Vec3<Scalar> w = gyro - s.gyroBias;
-    s.accVar += q0_ * (Scalar(1) + w.squaredNorm() * invRateRef2_);
-    const Scalar k = s.accVar / (s.accVar + rAcc_);
-    s.accVar *= Scalar(1) - k;
-    s.acc1 += k * (accI - s.acc1);
-    s.acc2 += k * (s.acc1 - s.acc2);
-    // 3. tilt correction: rotate q_E so that q_E * acc2 points up (rotation about a horizontal axis)
-    Vec3<Scalar> u = s.qE * s.acc2;
-    u.normalize();
+    s.stage1 += k * (accI - s.stage1);
+    s.stage2 += k * (s.stage1 - s.stage2);
+    s.gravityI += k * (s.stage2 - s.gravityI);
+
+    // 3. tilt: turn q_E (about a horizontal axis) so that q_E * gravityI points up
+    const Vec3<Scalar> up = s.qE * s.gravityI;
+    const Vec3<Scalar> u = up / up.norm();
     const Quat<Scalar> corr = tiltToUp<Scalar>(u);
     s.qE = corr * s.qE;
-    if (kDrift_ > Scalar(0)) {
-      const Vec3<Scalar> rho = s.qE.conjugate() * Vec3<Scalar>(corr.x(), corr.y(), Scalar(0));  // half rotation vector, in I
-      s.drift += (Scalar(2) * kDrift_ / ts_) * rho;
+    renormalise(s.qE);
+
+    // 4a. motion drift: the correction, seen as a missing body-frame rotation, integrated (PI loop's I part)
+    if (kDrift_ > Scalar(0) && !s.rest) {
+      // corr = [w, v] with v = half the (global, horizontal) rotation vector; map it to the body frame
+      const Vec3<Scalar> missing = Scalar(2) * (orientation().conjugate() * Vec3<Scalar>(corr.x(), corr.y(), Scalar(0)));
+      s.motionDrift -= kDrift_ * missing;
     }
-    s.qE.normalize();
-    // 4. rest detection and offset at rest
+
+    // 4b. rest detection; at rest the low-passed gyro is the offset
     s.restGyro += kRest_ * (gyro - s.restGyro);
     s.restAcc += kRest_ * (acc - s.restAcc);
-    const bool still = (gyro - s.restGyro).squaredNorm() < params_.restGyroThreshold * params_.restGyroThreshold &&
-                       (acc - s.restAcc).squaredNorm() < params_.restAccThreshold * params_.restAccThreshold;
+    const Scalar gThr = params_.restGyroThreshold, aThr = params_.restAccThreshold;
+    const bool still = (gyro - s.restGyro).squaredNorm() < gThr * gThr && (acc - s.restAcc).squaredNorm() < aThr * aThr;
     s.restTime = still ? s.restTime + ts_ : Scalar(0);
     s.rest = s.restTime >= params_.restMinTime;
     if (s.rest) {
       s.gyroBias += kBiasRest_ * (s.restGyro - s.gyroBias);
-      s.drift *= Scalar(1) - kBiasRest_;
+      s.motionDrift *= Scalar(1) - kBiasRest_;
     }
   }
 
   Quat<Scalar> orientation() const { return state_.qE * state_.qI; }
   Vec3<Scalar> up() const { return orientation().conjugate() * Vec3<Scalar>::UnitZ(); }
-  Vec3<Scalar> gyroBias() const { return state_.gyroBias; }
+  /// The offset used now: the rest estimate plus the drift seen in motion.
+  Vec3<Scalar> gyroBias() const { return state_.gyroBias + state_.motionDrift; }
   bool initialised() const { return state_.initialised; }
+  /// True while rest is detected (the offset is then being measured).
   bool rest() const { return state_.rest; }
   const State& state() const { return state_; }
   void setState(const State& s) { state_ = s; }
   const Params& params() const { return params_; }
 
 private:
+  void initialise(const Vec3<Scalar>& gyro, const Vec3<Scalar>& acc) {
+    State& s = state_;
+    s = State{};
+    const Scalar n = acc.norm();
+    s.qI = n > Scalar(0) ? tiltToUp<Scalar>(acc / n) : Quat<Scalar>::Identity();
+    s.stage1 = s.stage2 = s.gravityI = s.qI * acc;
+    s.refVariance = Scalar(1e6) * ts_;  // no prior: the first samples set the reference
+    s.restGyro = gyro;
+    s.restAcc = acc;
+    s.initialised = true;
+  }
+
   Params params_;
   Scalar ts_;
-  Scalar q0_{}, invRateRef2_{}, rAcc_{}, kDrift_{}, kRest_{}, kBiasRest_{};
+  Scalar rMotion_{}, rRest_{}, invRateRef_{}, kDrift_{}, kRest_{}, kBiasRest_{};
   State state_;
 };
 
