@@ -13,6 +13,7 @@
 
 #include <imujoint/core/rotation.hpp>
 #include <imujoint/gravity_tracker.hpp>
+#include <imujoint/sora_rotation.hpp>
 
 using namespace imujoint;
 
@@ -63,14 +64,15 @@ void runTracker(benchmark::State& state, const Samples3<S>& gyro, RotationForm f
   finish<S>(state);
 }
 
-// Naive baselines: form the SORA matrix / quaternion with the shared core kernels, then rotate.
+// The same step composed by hand from the public SoraRotation (which checks its
+// input on every call), as a user building their own loop would.
 template <class S>
-void runNaiveMatrix(benchmark::State& state, const Samples3<S>& gyro) {
+void runPublicSoraMatrix(benchmark::State& state, const Samples3<S>& gyro) {
   const Vec3<S> offset(S(0.01), S(-0.02), S(0.005));
   for (auto _ : state) {
     Vec3<S> g(S(0.3), S(-9.7), S(1.2));
     for (Eigen::Index i = 0; i < kSamples; ++i) {
-      const Mat3<S> r = detail::expMatrix<S>((gyro.row(i).transpose() - offset) * S(0.01));
+      const Mat3<S> r = SoraRotation<S>(gyro.row(i).transpose() - offset, S(0.01)).matrix();
       g = r.transpose() * g;  // (g_row·R)ᵀ
     }
     benchmark::DoNotOptimize(g);
@@ -80,12 +82,12 @@ void runNaiveMatrix(benchmark::State& state, const Samples3<S>& gyro) {
 }
 
 template <class S>
-void runNaiveQuaternion(benchmark::State& state, const Samples3<S>& gyro) {
+void runPublicSoraQuaternion(benchmark::State& state, const Samples3<S>& gyro) {
   const Vec3<S> offset(S(0.01), S(-0.02), S(0.005));
   for (auto _ : state) {
     Vec3<S> g(S(0.3), S(-9.7), S(1.2));
     for (Eigen::Index i = 0; i < kSamples; ++i)
-      g = detail::expQuaternion<S>((gyro.row(i).transpose() - offset) * S(0.01)).conjugate() * g;
+      g = SoraRotation<S>(gyro.row(i).transpose() - offset, S(0.01)).quaternion().conjugate() * g;
     benchmark::DoNotOptimize(g);
     benchmark::ClobberMemory();
   }
@@ -106,24 +108,24 @@ BENCHMARK_TEMPLATE_DEFINE_F(GyroSeries, SoraMatrix_float, float)(benchmark::Stat
 BENCHMARK_TEMPLATE_DEFINE_F(GyroSeries, SoraQuaternion_float, float)(benchmark::State& st) {
   runTracker<float>(st, *gyro, RotationForm::Quaternion);
 }
-BENCHMARK_TEMPLATE_DEFINE_F(GyroSeries, NaiveExpMatrix_double, double)(benchmark::State& st) {
-  runNaiveMatrix<double>(st, *gyro);
+BENCHMARK_TEMPLATE_DEFINE_F(GyroSeries, PublicSoraMatrix_double, double)(benchmark::State& st) {
+  runPublicSoraMatrix<double>(st, *gyro);
 }
-BENCHMARK_TEMPLATE_DEFINE_F(GyroSeries, NaiveExpQuaternion_double, double)(benchmark::State& st) {
-  runNaiveQuaternion<double>(st, *gyro);
+BENCHMARK_TEMPLATE_DEFINE_F(GyroSeries, PublicSoraQuaternion_double, double)(benchmark::State& st) {
+  runPublicSoraQuaternion<double>(st, *gyro);
 }
-BENCHMARK_TEMPLATE_DEFINE_F(GyroSeries, NaiveExpMatrix_float, float)(benchmark::State& st) {
-  runNaiveMatrix<float>(st, *gyro);
+BENCHMARK_TEMPLATE_DEFINE_F(GyroSeries, PublicSoraMatrix_float, float)(benchmark::State& st) {
+  runPublicSoraMatrix<float>(st, *gyro);
 }
-BENCHMARK_TEMPLATE_DEFINE_F(GyroSeries, NaiveExpQuaternion_float, float)(benchmark::State& st) {
-  runNaiveQuaternion<float>(st, *gyro);
+BENCHMARK_TEMPLATE_DEFINE_F(GyroSeries, PublicSoraQuaternion_float, float)(benchmark::State& st) {
+  runPublicSoraQuaternion<float>(st, *gyro);
 }
 
 BENCHMARK_REGISTER_F(GyroSeries, SoraMatrix_double)->Unit(benchmark::kMillisecond);
 BENCHMARK_REGISTER_F(GyroSeries, SoraQuaternion_double)->Unit(benchmark::kMillisecond);
 BENCHMARK_REGISTER_F(GyroSeries, SoraMatrix_float)->Unit(benchmark::kMillisecond);
 BENCHMARK_REGISTER_F(GyroSeries, SoraQuaternion_float)->Unit(benchmark::kMillisecond);
-BENCHMARK_REGISTER_F(GyroSeries, NaiveExpMatrix_double)->Unit(benchmark::kMillisecond);
-BENCHMARK_REGISTER_F(GyroSeries, NaiveExpQuaternion_double)->Unit(benchmark::kMillisecond);
-BENCHMARK_REGISTER_F(GyroSeries, NaiveExpMatrix_float)->Unit(benchmark::kMillisecond);
-BENCHMARK_REGISTER_F(GyroSeries, NaiveExpQuaternion_float)->Unit(benchmark::kMillisecond);
+BENCHMARK_REGISTER_F(GyroSeries, PublicSoraMatrix_double)->Unit(benchmark::kMillisecond);
+BENCHMARK_REGISTER_F(GyroSeries, PublicSoraQuaternion_double)->Unit(benchmark::kMillisecond);
+BENCHMARK_REGISTER_F(GyroSeries, PublicSoraMatrix_float)->Unit(benchmark::kMillisecond);
+BENCHMARK_REGISTER_F(GyroSeries, PublicSoraQuaternion_float)->Unit(benchmark::kMillisecond);

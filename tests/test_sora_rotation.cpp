@@ -48,8 +48,12 @@ TEST_CASE_TEMPLATE("SORA matrix is orthonormal to rounding", S, float, double) {
   for (int i = 0; i < 100; ++i) {
     const Vec3<S> omega = test::randomUnitVector<S>(rng) * S(5 * (i + 1));
     const Mat3<S> m = SoraRotation<S>(omega, S(0.01)).matrix();
-    IMUJOINT_CHECK_NEAR(m * m.transpose(), Mat3<S>::Identity(), tol<S>(1e-15, 1e-6));
-    CHECK(std::abs(double(m.determinant()) - 1.0) <= tol<S>(1e-14, 1e-6));
+    // "To rounding": each entry of R carries a handful of roundings (about 4 eps),
+    // so each entry of R·Rᵀ (three products summed) is within ~2·3·4 = 24 eps of
+    // the identity's; 20 eps on the whole (Frobenius) error is that bound.
+    const double eps = std::numeric_limits<S>::epsilon();
+    IMUJOINT_CHECK_NEAR(m * m.transpose(), Mat3<S>::Identity(), 20 * eps);
+    CHECK(std::abs(double(m.determinant()) - 1.0) <= 20 * eps);
   }
 }
 

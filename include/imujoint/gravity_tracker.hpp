@@ -15,11 +15,9 @@
 /// Constant rate: with ω constant (axis u, rate |ω|), every R[n] is the same
 /// rotation by |ω|·Ts about u, so after n samples g_col[n] = Rot(u, -|ω|·n·Ts)·g_col[0].
 #include <cmath>
-#include <cstddef>
-#include <limits>
-#include <type_traits>
 
 #include "imujoint/core/checks.hpp"
+#include "imujoint/core/rotation.hpp"
 #include "imujoint/core/types.hpp"
 
 namespace imujoint {
@@ -49,73 +47,11 @@ struct GravityTrackerParams {
 
 namespace detail {
 
-/// Horner evaluation of c[0] + c[1]·x + ... + c[N-1]·x^(N-1).
-template <class Scalar, std::size_t N>
-inline Scalar horner(const double (&c)[N], Scalar x) {
-  Scalar r = Scalar(c[N - 1]);
-  for (std::size_t k = N - 1; k-- > 0;) r = r * x + Scalar(c[k]);
-  return r;
-}
-
-/// The half-angle cosine of the rotation vector rv and the factor
-/// sinc(φ/2) = sin(φ/2)/(φ/2), shared by both forms (and by eq. 7 through
-/// sin φ = 2·sin(φ/2)·cos(φ/2), 1 - cos φ = 2·sin²(φ/2)).
-///
-/// Why a polynomial: per gyro sample φ/2 = |ω|·Ts/2 is small (0.1 rad at
-/// 20 rad/s and 100 Hz), and for |φ/2| <= 0.25 the Taylor series of sinc and
-/// cos in h² = (φ/2)², cut where the first dropped term is below half an ulp
-/// (double: h¹⁰ for sinc, h¹² for cos; float: h⁶ and h⁸), give the same values as
-/// std::sin/std::cos to rounding at a fraction of the cost of a sincos call, exactly
-/// 1 at ω = 0 and with no 0/0. Larger angles use std::sin/std::cos.
-template <class Scalar>
-struct SoraHalfAngle {
-  Scalar halfSquared;  ///< (φ/2)²
-  Scalar cosHalf;      ///< cos(φ/2)
-  Scalar sincHalf;     ///< sin(φ/2)/(φ/2); sin²(φ/2) = halfSquared·sincHalf²
-
-  explicit SoraHalfAngle(const Vec3<Scalar>& rv) {
-    // 1/(2k+1)! and 1/(2k)! with alternating signs.
-    static constexpr double kSincD[] = {1.0, -1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800};
-    static constexpr double kCosD[] = {1.0,          -1.0 / 2,       1.0 / 24,         -1.0 / 720,
-                                       1.0 / 40320, -1.0 / 3628800, 1.0 / 479001600};
-    static constexpr double kSincF[] = {1.0, -1.0 / 6, 1.0 / 120, -1.0 / 5040};
-    static constexpr double kCosF[] = {1.0, -1.0 / 2, 1.0 / 24, -1.0 / 720, 1.0 / 40320};
-    // The polynomial needs only (φ/2)² = |rv|²/4: no square root on the common path.
-    halfSquared = Scalar(0.25) * rv.squaredNorm();
-    if (halfSquared <= Scalar(0.0625)) {  // φ/2 <= 0.25
-      if constexpr (std::is_same_v<Scalar, float>) {
-        sincHalf = horner(kSincF, halfSquared);
-        cosHalf = horner(kCosF, halfSquared);
-      } else {
-        sincHalf = horner(kSincD, halfSquared);
-        cosHalf = horner(kCosD, halfSquared);
-      }
-    } else {
-      const Scalar half = Scalar(0.5) * rv.norm();
-      cosHalf = std::cos(half);
-      sincHalf = std::sin(half) / half;
-    }
-  }
-};
-
-/// One eq. 4 step with the matrix of eq. 7: returns (g_rowᵀ·R)ᵀ = Rᵀ·g.
-/// R = c·I + a·[rv]x + b·rv·rvᵀ with c = cos φ, a = sin φ/φ, b = (1 - cos φ)/φ²,
-/// which is eq. 7 with u = rv/φ (c·I + (1-c)·u·uᵀ gives the diagonal u_x² + c·(u_y² + u_z²)).
-/// The nine entries are formed as in eq. 7, then multiplied by the row vector.
+/// One eq. 4 step with the matrix of eq. 7 (detail::expMatrix): the row
+/// vector times the matrix, g_row·R, which as a column vector is Rᵀ·g.
 template <class Scalar>
 inline Vec3<Scalar> gravityStepMatrix(const Vec3<Scalar>& g, const Vec3<Scalar>& rv) {
-  const SoraHalfAngle<Scalar> h(rv);
-  const Scalar a = h.sincHalf * h.cosHalf;                      // sin φ/φ = 2 sin(φ/2) cos(φ/2)/φ
-  const Scalar b = Scalar(0.5) * h.sincHalf * h.sincHalf;       // (1 - cos φ)/φ² = 2 sin²(φ/2)/φ²
-  const Scalar c = Scalar(1) - Scalar(4) * h.halfSquared * b;  // cos φ = 1 - 2 sin²(φ/2), accurate for small φ
-  const Scalar x = rv.x(), y = rv.y(), z = rv.z();
-  const Scalar r11 = c + b * x * x, r12 = b * x * y - a * z, r13 = b * x * z + a * y;
-  const Scalar r21 = b * x * y + a * z, r22 = c + b * y * y, r23 = b * y * z - a * x;
-  const Scalar r31 = b * x * z - a * y, r32 = b * y * z + a * x, r33 = c + b * z * z;
-  // Row vector times matrix: g'_j = Σ_i g_i·R_ij.
-  return Vec3<Scalar>(g.x() * r11 + g.y() * r21 + g.z() * r31,  //
-                      g.x() * r12 + g.y() * r22 + g.z() * r32,  //
-                      g.x() * r13 + g.y() * r23 + g.z() * r33);
+  return expMatrix(rv).transpose() * g;
 }
 
 /// The same step with the unit quaternion q = (w, v) = (cos(φ/2), ½·sinc(φ/2)·rv):
