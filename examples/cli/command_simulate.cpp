@@ -1,5 +1,119 @@
+// `imujoint simulate` and `imujoint demo`: write a simulated pedalling session
+// directory (docs/simulator.md) and, for the demo, summarise it.
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include <imujoint/sim.hpp>
+
 #include "commands.hpp"
 
 namespace imujoint::cli {
-void addSimulateCommand(CLI::App&) {}  // issue 3
+namespace {
+
+struct SimulateOptions {
+  double minutes = 5.0;
+  std::uint64_t seed = 1;
+  std::string out;
+};
+
+void addCommonOptions(CLI::App* cmd, SimulateOptions& o) {
+  cmd->add_option("--minutes", o.minutes, "pedalling minutes M after the stationary minute")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 600.0));
+  cmd->add_option("--seed", o.seed, "random seed (the same seed gives byte-identical files)")->capture_default_str();
+}
+
+sim::Session simulateAndWrite(const SimulateOptions& o, const std::filesystem::path& dir, double& seconds) {
+  sim::SessionParams params;
+  params.protocol.pedallingMinutes = o.minutes;
+  const auto t0 = std::chrono::steady_clock::now();
+  sim::Session session = sim::simulate(params, o.seed);
+  sim::writeSession(session, dir);
+  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return session;
+}
+
+void printSummary(const sim::Session& s, const std::filesystem::path& dir, double seconds) {
+  const sim::SessionTruth& t = s.truth;
+  auto line = [](const char* fmt, auto... args) {
+    std::printf(fmt, args...);
+    std::printf("\n");
+  };
+  line("session directory: %s (written in %.2f s, seed %llu)", dir.string().c_str(), seconds,
+       static_cast<unsigned long long>(s.seed));
+  line("trial: %.1f s = %.0f s stationary + %.1f min pedalling (start at %.2f s, cadence reached at %.2f s)",
+       s.trial.duration, t.pedallingStart, s.params.protocol.pedallingMinutes, t.pedallingStart, t.rampEnd);
+  struct File {
+    const char* name;
+    const sim::ImuStream* stream;
+  };
+  for (const File& f : {File{"thigh_acc.csv", &s.trial.thigh.acc}, File{"thigh_gyro.csv", &s.trial.thigh.gyro},
+                        File{"shank_acc.csv", &s.trial.shank.acc}, File{"shank_gyro.csv", &s.trial.shank.gyro}}) {
+    const double span = f.stream->time.empty() ? 0.0 : f.stream->time.back() - f.stream->time.front();
+    line("  %-15s %7zu samples, %.2f Hz mean, first epoch %lld ms", f.name, f.stream->time.size(),
+         span > 0 ? static_cast<double>(f.stream->time.size() - 1) / span : 0.0,
+         static_cast<long long>(f.stream->epochMs.empty() ? 0 : f.stream->epochMs.front()));
+  }
+  if (s.params.optical.enabled) {
+    std::size_t occluded = 0;
+    for (const auto& m : s.trial.reference.thigh) occluded += m.allFinite() ? 0 : 1;
+    line("  %-15s %7zu frames at %.0f Hz, starts %.2f s before pedalling, clock drift %.1f ppm "
+         "(%.1f samples over the trial), %zu occluded thigh frames",
+         "reference.csv", s.trial.reference.time.size(), s.params.optical.rateHz, s.params.optical.leadSeconds,
+         t.opticalDriftPpm, t.opticalDriftPpm * 1e-6 * s.trial.duration * s.params.optical.rateHz, occluded);
+  }
+  line("cadence: %.2f rpm mean over %zu complete cycles (target %.0f rpm)", t.cadenceMeanRpm,
+       t.cycleStarts.empty() ? std::size_t{0} : t.cycleStarts.size() - 1, s.params.cadence.targetRpm);
+  line("knee angle: %.1f to %.1f deg (peak at crank angle %.1f deg)", t.kneeMinDeg, t.kneeMaxDeg, t.peakCrankDeg);
+  for (const auto& [name, imu] : {std::pair<const char*, const sim::ImuTruth*>{"thigh", &t.thigh},
+                                  std::pair<const char*, const sim::ImuTruth*>{"shank", &t.shank}}) {
+    const Vec3<double> g = imu->gyroOffset * kDegPerRad;
+    line("%s: rigid-body misalignment %.2f deg, mounting error %.2f deg, gyro offset (%.2f, %.2f, %.2f) deg/s", name,
+         imu->misalignmentDeg, sim::rotationAngle(imu->mounting) * kDegPerRad, g.x(), g.y(), g.z());
+  }
+  if (s.params.protocol.alignment)
+    line("alignment/: %.1f s recording, stationary then three held orientations", s.alignment.duration);
+  line("truth: truth.json, truth.csv (%zu rows, one per thigh gyro sample)", t.series.time.size());
+}
+
+}  // namespace
+
+void addSimulateCommand(CLI::App& app) {
+  auto simOptions = std::make_shared<SimulateOptions>();
+  CLI::App* simulate = app.add_subcommand("simulate", "write a simulated pedalling session directory with ground truth");
+  addCommonOptions(simulate, *simOptions);
+  simulate->add_option("--out", simOptions->out, "session directory to write")->required();
+  simulate->callback([simOptions]() {
+    double seconds = 0.0;
+    const sim::Session s = simulateAndWrite(*simOptions, simOptions->out, seconds);
+    std::printf("wrote %s: %.1f min pedalling, %zu cycles, knee %.1f..%.1f deg, %.2f s\n", simOptions->out.c_str(),
+                s.params.protocol.pedallingMinutes,
+                s.truth.cycleStarts.empty() ? std::size_t{0} : s.truth.cycleStarts.size() - 1, s.truth.kneeMinDeg,
+                s.truth.kneeMaxDeg, seconds);
+  });
+
+  auto demoOptions = std::make_shared<SimulateOptions>();
+  CLI::App* demo = app.add_subcommand("demo", "simulate a session, then run the knee pipeline on it");
+  addCommonOptions(demo, *demoOptions);
+  demo->add_option("--out", demoOptions->out, "session directory (default: a new directory under the temp dir)");
+  demo->callback([demoOptions]() {
+    std::filesystem::path dir = demoOptions->out;
+    if (dir.empty()) {
+      const auto stamp = std::chrono::system_clock::now().time_since_epoch().count();
+      dir = std::filesystem::temp_directory_path() /
+            ("imujoint-demo-" + std::to_string(demoOptions->seed) + "-" + std::to_string(stamp));
+    }
+    double seconds = 0.0;
+    const sim::Session s = simulateAndWrite(*demoOptions, dir, seconds);
+    printSummary(s, dir, seconds);
+    std::printf("knee pipeline: not available yet; the session above is ready for `imujoint knee --session %s`\n",
+                dir.string().c_str());
+  });
+}
+
 }  // namespace imujoint::cli

@@ -1,0 +1,211 @@
+#pragma once
+/// \file
+/// MetaBase CSV (MetaMotion export), one file per sensor (paper-pipeline.md §1):
+///
+///     epoc (ms),timestamp (+0200),elapsed (s),x-axis (g),y-axis (g),z-axis (g)
+///     1673511300123,2023-01-12T10:15:00.123,0.000,0.012,-0.998,0.045
+///
+/// for an accelerometer (g), `x-axis (deg/s),...` for a gyroscope. `epoc` is the device
+/// clock in ms since 1970 (UTC); `timestamp` the same instant in local time with the
+/// offset named in the header; `elapsed` seconds since the file's first sample.
+/// The reader keeps the file's units (g, deg/s) and offers `valuesSi()` (m/s², rad/s,
+/// the library's units); repeated epochs are kept (dropRepeatedEpochs() removes them,
+/// as the paper's authors did); epochs going backwards are an error. Reader errors name
+/// the file and the line: "thigh_acc.csv line 17: expected 6 comma-separated fields, got 5".
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/types.hpp"
+#include "imujoint/io/csv_text.hpp"
+
+namespace imujoint::io {
+
+/// What a MetaBase file holds.
+enum class MetabaseQuantity { Acceleration, AngularRate };
+
+/// One MetaBase stream: epoch milliseconds and three axes in the file's units.
+struct MetabaseStream {
+  MetabaseQuantity quantity = MetabaseQuantity::Acceleration;
+  int utcOffsetMinutes = 120;          ///< [min] offset of the timestamp column (header "(+0200)")
+  std::vector<std::int64_t> epochMs;   ///< [ms since 1970, UTC]
+  Samples3<double> values;             ///< g (Acceleration) or deg/s (AngularRate)
+
+  std::size_t size() const { return epochMs.size(); }
+  /// The values in the library's units: m/s² (× 9.81) or rad/s.
+  Samples3<double> valuesSi() const {
+    return values * (quantity == MetabaseQuantity::Acceleration ? kGravity : kRadPerDeg);
+  }
+};
+
+namespace csvtext {
+
+/// "YYYY-MM-DDTHH:MM:SS.mmm" of an epoch (ms) shifted by an offset: the proleptic
+/// Gregorian calendar from a day count (the standard era-of-400-years conversion).
+inline void appendLocalTimestamp(std::string& out, std::int64_t epochMs, int offsetMinutes) {
+  const std::int64_t local = epochMs + static_cast<std::int64_t>(offsetMinutes) * 60000;
+  const std::int64_t msPerDay = 86400000;
+  std::int64_t days = local / msPerDay, ms = local % msPerDay;
+  if (ms < 0) {
+    ms += msPerDay;
+    --days;
+  }
+  const std::int64_t z = days + 719468;  // days since 0000-03-01
+  const std::int64_t era = (z >= 0 ? z : z - 146096) / 146097;
+  const std::int64_t doe = z - era * 146097;                                       // [0, 146096]
+  const std::int64_t yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;  // [0, 399]
+  const std::int64_t doy = doe - (365 * yoe + yoe / 4 - yoe / 100);                // [0, 365]
+  const std::int64_t mp = (5 * doy + 2) / 153;                                     // March = 0
+  const std::int64_t day = doy - (153 * mp + 2) / 5 + 1;
+  const std::int64_t month = mp < 10 ? mp + 3 : mp - 9;
+  const std::int64_t year = yoe + era * 400 + (month <= 2 ? 1 : 0);
+  char buf[23];
+  auto put = [&buf](int at, std::int64_t v, int digits) {
+    for (int i = digits - 1; i >= 0; --i) {
+      buf[at + i] = static_cast<char>('0' + v % 10);
+      v /= 10;
+    }
+  };
+  put(0, year < 0 ? 0 : year % 10000, 4);
+  buf[4] = '-';
+  put(5, month, 2);
+  buf[7] = '-';
+  put(8, day, 2);
+  buf[10] = 'T';
+  put(11, ms / 3600000, 2);
+  buf[13] = ':';
+  put(14, ms / 60000 % 60, 2);
+  buf[16] = ':';
+  put(17, ms / 1000 % 60, 2);
+  buf[19] = '.';
+  put(20, ms % 1000, 3);
+  out.append(buf, sizeof buf);
+}
+
+inline std::string offsetText(int minutes) {
+  char buf[16];
+  const int a = minutes < 0 ? -minutes : minutes;
+  std::snprintf(buf, sizeof buf, "%c%02d%02d", minutes < 0 ? '-' : '+', a / 60, a % 60);
+  return buf;
+}
+
+}  // namespace csvtext
+
+/// The header line of a MetaBase file (without newline).
+inline std::string metabaseHeader(MetabaseQuantity q, int utcOffsetMinutes) {
+  const char* unit = q == MetabaseQuantity::Acceleration ? "g" : "deg/s";
+  return std::string("epoc (ms),timestamp (") + csvtext::offsetText(utcOffsetMinutes) + "),elapsed (s),x-axis (" +
+         unit + "),y-axis (" + unit + "),z-axis (" + unit + ")";
+}
+
+/// Writes a MetaBase CSV (values rounded to 3 decimals, the export's resolution),
+/// through a temporary file and a rename. Throws imujoint::Error for mismatched sizes,
+/// non-finite values or epochs going backwards, before anything is written.
+inline void writeMetabaseCsv(const std::filesystem::path& path, const MetabaseStream& s) {
+  const std::size_t n = s.epochMs.size();
+  IMUJOINT_CHECK(static_cast<std::size_t>(s.values.rows()) == n, path.string(), ": ", n, " epochs but ",
+                 s.values.rows(), " value rows; expected one row per epoch");
+  for (std::size_t k = 0; k < n; ++k) {
+    IMUJOINT_CHECK(k == 0 || s.epochMs[k] >= s.epochMs[k - 1], path.string(), ": epoch goes backwards at sample ", k,
+                   "; expected non-decreasing epochs");
+    IMUJOINT_CHECK(s.values.row(static_cast<Eigen::Index>(k)).allFinite(), path.string(),
+                   ": non-finite value at sample ", k, "; expected finite numbers");
+  }
+  std::string out;
+  out.reserve(64 + n * 72);
+  out += metabaseHeader(s.quantity, s.utcOffsetMinutes);
+  out += '\n';
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto row = static_cast<Eigen::Index>(k);
+    csvtext::appendInt(out, s.epochMs[k]);
+    out += ',';
+    csvtext::appendLocalTimestamp(out, s.epochMs[k], s.utcOffsetMinutes);
+    out += ',';
+    csvtext::appendFixed(out, static_cast<double>(s.epochMs[k] - s.epochMs[0]) / 1000.0, 3);
+    for (int i = 0; i < 3; ++i) {
+      out += ',';
+      csvtext::appendFixed(out, s.values(row, i), 3);
+    }
+    out += '\n';
+  }
+  csvtext::writeFileAtomically(path, out);
+}
+
+/// Reads a MetaBase CSV. Blank lines are skipped; any other malformed line throws
+/// imujoint::Error naming the file and the line.
+inline MetabaseStream readMetabaseCsv(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  const std::string text = csvtext::readFile(path);
+  csvtext::LineReader lines(text);
+  std::string_view line;
+  std::vector<std::string_view> f;
+  IMUJOINT_CHECK(lines.next(line), name, " line 1: empty file; expected the MetaBase header");
+  csvtext::splitFields(line, f);
+  IMUJOINT_CHECK(f.size() == 6, name, " line 1: expected the 6-field MetaBase header "
+                 "'epoc (ms),timestamp (+hhmm),elapsed (s),x-axis (g|deg/s),y-axis (...),z-axis (...)', got ",
+                 f.size(), " fields");
+  MetabaseStream s;
+  const std::string_view f0 = csvtext::trim(f[0]), f1 = csvtext::trim(f[1]), f3 = csvtext::trim(f[3]);
+  IMUJOINT_CHECK(f0 == "epoc (ms)" || f0 == "epoch (ms)", name, " line 1: first column '", std::string(f0),
+                 "', expected 'epoc (ms)'");
+  if (f3 == "x-axis (g)") {
+    s.quantity = MetabaseQuantity::Acceleration;
+  } else if (f3 == "x-axis (deg/s)") {
+    s.quantity = MetabaseQuantity::AngularRate;
+  } else {
+    detail::fail(name, " line 1: fourth column '", std::string(f3), "', expected 'x-axis (g)' or 'x-axis (deg/s)'");
+  }
+  // "timestamp (+0200)": the offset is informative only (epoc is UTC); keep it when present.
+  if (f1.size() == 17 && f1.substr(0, 11) == "timestamp (" && (f1[11] == '+' || f1[11] == '-')) {
+    const int h = std::atoi(std::string(f1.substr(12, 2)).c_str());
+    const int m = std::atoi(std::string(f1.substr(14, 2)).c_str());
+    s.utcOffsetMinutes = (f1[11] == '-' ? -1 : 1) * (60 * h + m);
+  }
+  std::vector<double> values;
+  values.reserve(text.size() / 20);
+  s.epochMs.reserve(text.size() / 60);
+  while (lines.next(line)) {
+    if (csvtext::trim(line).empty()) continue;
+    const std::size_t no = lines.number();
+    csvtext::splitFields(line, f);
+    IMUJOINT_CHECK(f.size() == 6, name, " line ", no, ": expected 6 comma-separated fields, got ", f.size());
+    std::int64_t epoch = 0;
+    IMUJOINT_CHECK(csvtext::parseInt(f[0], epoch), name, " line ", no, ", field 1 (epoc (ms)): '",
+                   std::string(f[0]), "' is not an integer");
+    IMUJOINT_CHECK(s.epochMs.empty() || epoch >= s.epochMs.back(), name, " line ", no, ": epoch ", epoch,
+                   " is before the previous line's ", s.epochMs.empty() ? 0 : s.epochMs.back(),
+                   "; expected non-decreasing epochs (repeats are allowed)");
+    s.epochMs.push_back(epoch);
+    for (int i = 0; i < 3; ++i) {
+      double v = 0.0;
+      IMUJOINT_CHECK(csvtext::parseDouble(f[static_cast<std::size_t>(3 + i)], v) && std::isfinite(v), name, " line ",
+                     no, ", field ", 4 + i, ": '", std::string(f[static_cast<std::size_t>(3 + i)]),
+                     "' is not a finite number");
+      values.push_back(v);
+    }
+  }
+  s.values = Eigen::Map<const Samples3<double>>(values.data(), static_cast<Eigen::Index>(s.epochMs.size()), 3);
+  return s;
+}
+
+/// Keeps the first sample of every run of equal epochs (the authors' handling of repeats).
+inline MetabaseStream dropRepeatedEpochs(const MetabaseStream& s) {
+  MetabaseStream out;
+  out.quantity = s.quantity;
+  out.utcOffsetMinutes = s.utcOffsetMinutes;
+  std::vector<Eigen::Index> keep;
+  for (std::size_t k = 0; k < s.epochMs.size(); ++k)
+    if (k == 0 || s.epochMs[k] != s.epochMs[k - 1]) keep.push_back(static_cast<Eigen::Index>(k));
+  out.values.resize(static_cast<Eigen::Index>(keep.size()), 3);
+  for (std::size_t j = 0; j < keep.size(); ++j) {
+    out.epochMs.push_back(s.epochMs[static_cast<std::size_t>(keep[j])]);
+    out.values.row(static_cast<Eigen::Index>(j)) = s.values.row(keep[j]);
+  }
+  return out;
+}
+
+}  // namespace imujoint::io

@@ -1,0 +1,109 @@
+#pragma once
+/// \file
+/// Platform-independent random numbers for the simulator.
+///
+/// The standard distributions (std::normal_distribution, std::uniform_real_distribution)
+/// are implementation-defined, so the same seed would give different sessions with
+/// different standard libraries. Only the engine (std::mt19937_64, fully specified by
+/// the standard) is used here; every distribution is written out from its raw 64-bit
+/// output, so a seed gives the same numbers everywhere.
+#include <cmath>
+#include <cstdint>
+#include <random>
+
+#include "imujoint/core/rotation.hpp"
+#include "imujoint/core/types.hpp"
+
+namespace imujoint::sim {
+
+/// splitmix64 finaliser: turns (seed, stream tag) into well-mixed, unrelated engine seeds,
+/// so each part of the simulation draws from its own engine and changing one part's
+/// parameters does not reshuffle the others.
+inline std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+/// A seeded random source with explicitly implemented distributions.
+class Random {
+public:
+  /// seed: the user's seed; stream: a tag naming the part of the simulation that draws.
+  Random(std::uint64_t seed, std::uint64_t stream) : engine_(splitmix64(seed ^ splitmix64(stream + 1))) {}
+
+  /// Uniform in [0, 1): the top 53 bits of one engine output.
+  double uniform() { return static_cast<double>(engine_() >> 11) * (1.0 / 9007199254740992.0); }
+  /// Uniform in [a, b).
+  double uniform(double a, double b) { return a + (b - a) * uniform(); }
+  /// Uniform integer in [lo, hi] (both included; hi >= lo).
+  std::int64_t uniformInt(std::int64_t lo, std::int64_t hi) {
+    const double span = static_cast<double>(hi - lo + 1);
+    auto k = static_cast<std::int64_t>(uniform() * span);
+    if (k > hi - lo) k = hi - lo;  // guards the rounding of uniform() * span to span
+    return lo + k;
+  }
+  /// Standard normal, Box–Muller (the second value of each pair is kept for the next call).
+  double normal() {
+    if (hasSpare_) {
+      hasSpare_ = false;
+      return spare_;
+    }
+    const double u1 = 1.0 - uniform();  // (0, 1]: log is finite
+    const double u2 = uniform();
+    const double r = std::sqrt(-2.0 * std::log(u1));
+    const double phi = 2.0 * kPi * u2;
+    spare_ = r * std::sin(phi);
+    hasSpare_ = true;
+    return r * std::cos(phi);
+  }
+  /// Three independent standard normals.
+  Vec3<double> normal3() {
+    const double a = normal();
+    const double b = normal();
+    const double c = normal();
+    return {a, b, c};
+  }
+  /// A unit vector uniform on the sphere (normalised Gaussian vector).
+  Vec3<double> unitVector() {
+    for (;;) {
+      const Vec3<double> v = normal3();
+      const double n = v.norm();
+      if (n > 1e-6) return v / n;
+    }
+  }
+  /// A rotation about a uniformly random axis by an angle uniform in [minAngle, maxAngle] (rad).
+  Mat3<double> rotation(double minAngle, double maxAngle) {
+    const Vec3<double> axis = unitVector();
+    const double angle = uniform(minAngle, maxAngle);
+    return detail::expMatrix<double>(axis * angle);
+  }
+
+private:
+  std::mt19937_64 engine_;
+  bool hasSpare_ = false;
+  double spare_ = 0.0;
+};
+
+/// Rotation angle (rad, in [0, π]) of a rotation matrix, from both its trace and its
+/// skew part so that it is accurate near 0 and near π (unlike acos of the trace alone).
+inline double rotationAngle(const Mat3<double>& r) {
+  const double c = 0.5 * (r.trace() - 1.0);
+  const Vec3<double> v(r(2, 1) - r(1, 2), r(0, 2) - r(2, 0), r(1, 0) - r(0, 1));
+  return std::atan2(0.5 * v.norm(), c);
+}
+
+/// Rotation vector (axis · angle, rad) of a unit quaternion; the short way round.
+inline Vec3<double> rotationVector(const Quat<double>& q) {
+  const double sign = q.w() < 0.0 ? -1.0 : 1.0;
+  const Vec3<double> v = sign * q.vec();
+  const double w = sign * q.w();
+  const double n = v.norm();
+  if (n < 1e-12) return (2.0 / w) * v;  // angle ≈ 2·|v|/w, exact to rounding here
+  return (2.0 * std::atan2(n, w) / n) * v;
+}
+
+/// Rotation vector of a rotation matrix (via Eigen's quaternion conversion, stable everywhere).
+inline Vec3<double> rotationVector(const Mat3<double>& r) { return rotationVector(Quat<double>(r)); }
+
+}  // namespace imujoint::sim

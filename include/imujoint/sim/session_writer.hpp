@@ -1,0 +1,265 @@
+#pragma once
+/// \file
+/// Writes a simulated Session as a session directory (design.md, docs/simulator.md):
+///
+///     DIR/thigh_acc.csv thigh_gyro.csv shank_acc.csv shank_gyro.csv   MetaBase
+///     DIR/reference.csv                                               optical reference
+///     DIR/alignment/  the same five files for the alignment recording
+///     DIR/truth.json  DIR/truth.csv                                   ground truth
+///
+/// The only sim header that uses io/ (the simulator itself depends on core only).
+/// Every file goes through a temporary name and a rename; JSON is written by hand.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "imujoint/io/csv_text.hpp"
+#include "imujoint/io/metabase_csv.hpp"
+#include "imujoint/io/reference_csv.hpp"
+#include "imujoint/sim/session_simulator.hpp"
+
+namespace imujoint::sim {
+
+namespace writerdetail {
+
+inline io::MetabaseStream toMetabase(const ImuStream& s, bool gyro, int utcOffsetMinutes) {
+  io::MetabaseStream m;
+  m.quantity = gyro ? io::MetabaseQuantity::AngularRate : io::MetabaseQuantity::Acceleration;
+  m.utcOffsetMinutes = utcOffsetMinutes;
+  m.epochMs = s.epochMs;
+  m.values = s.values * (gyro ? kDegPerRad : 1.0 / kGravity);
+  return m;
+}
+
+inline io::ReferenceTable toReference(const OpticalStream& o) {
+  io::ReferenceTable t;
+  t.time = o.clockTime;
+  t.thigh = o.thigh;
+  t.shank = o.shank;
+  t.pedal = o.pedal;
+  return t;
+}
+
+inline void writeRecording(const Recording& r, const std::filesystem::path& dir, int utcOffsetMinutes, bool reference) {
+  std::filesystem::create_directories(dir);
+  io::writeMetabaseCsv(dir / "thigh_acc.csv", toMetabase(r.thigh.acc, false, utcOffsetMinutes));
+  io::writeMetabaseCsv(dir / "thigh_gyro.csv", toMetabase(r.thigh.gyro, true, utcOffsetMinutes));
+  io::writeMetabaseCsv(dir / "shank_acc.csv", toMetabase(r.shank.acc, false, utcOffsetMinutes));
+  io::writeMetabaseCsv(dir / "shank_gyro.csv", toMetabase(r.shank.gyro, true, utcOffsetMinutes));
+  if (reference) io::writeReferenceCsv(dir / "reference.csv", toReference(r.reference));
+}
+
+/// A tiny hand-written JSON emitter (keys in insertion order, numbers shortest
+/// round-trip; small numeric arrays on one line).
+class Json {
+public:
+  Json& open(const char* key = nullptr) { return begin(key, '{', false); }
+  Json& openArray(const char* key = nullptr, bool oneLine = false) { return begin(key, '[', oneLine); }
+  Json& close() { return end('}'); }
+  Json& closeArray() { return end(']'); }
+  Json& num(const char* key, double v) {
+    item(key);
+    io::csvtext::appendShortest(s_, v);
+    return *this;
+  }
+  Json& num(double v) { return num(nullptr, v); }
+  Json& integer(const char* key, std::int64_t v) {
+    item(key);
+    io::csvtext::appendInt(s_, v);
+    return *this;
+  }
+  Json& str(const char* key, const std::string& v) {
+    item(key);
+    s_ += '"';
+    s_ += v;  // only fixed ASCII identifiers are written
+    s_ += '"';
+    return *this;
+  }
+  Json& boolean(const char* key, bool v) {
+    item(key);
+    s_ += v ? "true" : "false";
+    return *this;
+  }
+  Json& vec(const char* key, const Vec3<double>& v, double scale = 1.0) {
+    openArray(key, true);
+    for (int i = 0; i < 3; ++i) num(v[i] * scale);
+    return closeArray();
+  }
+  Json& mat(const char* key, const Mat3<double>& m) {
+    openArray(key, true);
+    for (int r = 0; r < 3; ++r) {
+      openArray(nullptr, true);
+      for (int c = 0; c < 3; ++c) num(m(r, c));
+      closeArray();
+    }
+    return closeArray();
+  }
+  Json& quat(const char* key, const Quat<double>& q) {
+    openArray(key, true);
+    num(q.w()).num(q.x()).num(q.y()).num(q.z());
+    return closeArray();
+  }
+  std::string text() const { return s_ + "\n"; }
+
+private:
+  Json& begin(const char* key, char c, bool oneLine) {
+    item(key);
+    s_ += c;
+    first_ = true;
+    oneLine_.push_back(oneLine || (!oneLine_.empty() && oneLine_.back()));
+    return *this;
+  }
+  Json& end(char c) {
+    const bool oneLine = oneLine_.back();
+    oneLine_.pop_back();
+    if (!oneLine) newline();
+    s_ += c;
+    first_ = false;
+    return *this;
+  }
+  void newline() {
+    s_ += '\n';
+    s_.append(2 * oneLine_.size(), ' ');
+  }
+  void item(const char* key) {
+    if (!oneLine_.empty()) {
+      if (!first_) s_ += oneLine_.back() ? ", " : ",";
+      if (!oneLine_.back()) newline();
+    }
+    first_ = false;
+    if (key != nullptr) {
+      s_ += '"';
+      s_ += key;
+      s_ += "\": ";
+    }
+  }
+  std::string s_;
+  bool first_ = true;
+  std::vector<bool> oneLine_;
+};
+
+inline void imuJson(Json& j, const char* key, const ImuTruth& t, const Recording& trial, bool thigh) {
+  const ImuRecording& r = thigh ? trial.thigh : trial.shank;
+  j.open(key)
+      .mat("mounting_rotation", t.mounting)
+      .mat("misalignment_rotation", t.misalignment)
+      .num("misalignment_angle_deg", t.misalignmentDeg)
+      .vec("gyro_offset_deg_s", t.gyroOffset, kDegPerRad)
+      .vec("gyro_bias_end_deg_s", t.gyroBiasEnd, kDegPerRad)
+      .vec("gyro_scale", t.gyroScale)
+      .vec("acc_offset_g", t.accOffset, 1.0 / kGravity)
+      .vec("acc_scale", t.accScale)
+      .integer("acc_first_epoch_ms", r.acc.epochMs.empty() ? 0 : r.acc.epochMs.front())
+      .integer("gyro_first_epoch_ms", r.gyro.epochMs.empty() ? 0 : r.gyro.epochMs.front())
+      .integer("acc_samples", static_cast<std::int64_t>(r.acc.epochMs.size()))
+      .integer("gyro_samples", static_cast<std::int64_t>(r.gyro.epochMs.size()))
+      .close();
+}
+
+}  // namespace writerdetail
+
+/// truth.json: see docs/simulator.md for every field.
+inline std::string truthJson(const Session& s) {
+  using writerdetail::Json;
+  const SessionParams& p = s.params;
+  const SessionTruth& t = s.truth;
+  Json j;
+  j.open();
+  j.str("format", "imujoint-sim-truth-1").integer("seed", static_cast<std::int64_t>(s.seed));
+  j.open("params")
+      .num("pedalling_minutes", p.protocol.pedallingMinutes)
+      .num("stationary_s", p.protocol.stationarySeconds)
+      .num("cadence_target_rpm", p.cadence.targetRpm)
+      .num("cadence_variation_rpm", p.cadence.variationRpm)
+      .num("crank_length_m", p.leg.crankLength)
+      .num("thigh_length_m", p.leg.thighLength)
+      .num("shank_length_m", p.leg.shankLength)
+      .vec("crank_centre_m", p.leg.crankCentre)
+      .vec("hip_from_crank_m", p.leg.hip)
+      .num("optical_rate_hz", p.optical.rateHz)
+      .integer("start_epoch_ms", p.clock.startEpochMs)
+      .integer("alignment_epoch_ms", p.clock.alignmentEpochMs)
+      .close();
+  j.open("trial")
+      .num("duration_s", s.trial.duration)
+      .num("stationary_start_s", 0.0)
+      .num("pedalling_start_s", t.pedallingStart)
+      .num("ramp_end_s", t.rampEnd)
+      .num("cadence_mean_rpm", t.cadenceMeanRpm)
+      .integer("cycles", t.cycleStarts.empty() ? 0 : static_cast<std::int64_t>(t.cycleStarts.size()) - 1)
+      .num("peak_crank_deg", t.peakCrankDeg)
+      .num("knee_min_deg", t.kneeMinDeg)
+      .num("knee_max_deg", t.kneeMaxDeg);
+  j.openArray("cycle_starts_s");
+  for (double c : t.cycleStarts) j.num(c);
+  j.closeArray().close();
+  writerdetail::imuJson(j, "thigh", t.thigh, s.trial, true);
+  writerdetail::imuJson(j, "shank", t.shank, s.trial, false);
+  j.open("optical")
+      .boolean("enabled", p.optical.enabled)
+      .num("rate_hz", p.optical.rateHz)
+      .num("clock_drift_ppm", t.opticalDriftPpm)
+      .num("start_s", t.opticalStart)
+      .integer("frames", static_cast<std::int64_t>(s.trial.reference.time.size()))
+      .num("alignment_start_s", t.alignmentOpticalStart)
+      .integer("alignment_frames", static_cast<std::int64_t>(s.alignment.reference.time.size()))
+      .close();
+  j.open("alignment").boolean("enabled", p.protocol.alignment).num("duration_s", s.alignment.duration);
+  j.openArray("holds");
+  for (int k = 0; k < 4; ++k) {
+    j.open()
+        .integer("state", k)
+        .num("start_s", t.holdStart[static_cast<std::size_t>(k)])
+        .num("end_s", t.holdEnd[static_cast<std::size_t>(k)])
+        .quat("thigh_imu_q", t.thighHeld[static_cast<std::size_t>(k)])
+        .quat("shank_imu_q", t.shankHeld[static_cast<std::size_t>(k)])
+        .close();
+  }
+  j.closeArray().close().close();
+  return j.text();
+}
+
+/// truth.csv: one row per trial thigh-gyro sample (docs/simulator.md).
+inline std::string truthCsv(const Session& s) {
+  const TruthSeries& t = s.truth.series;
+  std::string out;
+  out.reserve(128 + t.time.size() * 150);
+  out += "epoch_ms,time_s,knee_deg,knee_imu_deg,crank_deg,cycle,cadence_rpm,"
+         "thigh_qw,thigh_qx,thigh_qy,thigh_qz,shank_qw,shank_qx,shank_qy,shank_qz\n";
+  using io::csvtext::appendFixed;
+  for (std::size_t k = 0; k < t.time.size(); ++k) {
+    io::csvtext::appendInt(out, t.epochMs[k]);
+    out += ',';
+    appendFixed(out, t.time[k], 3);
+    out += ',';
+    appendFixed(out, t.kneeDeg[k], 6);
+    out += ',';
+    appendFixed(out, t.kneeImuDeg[k], 6);
+    out += ',';
+    appendFixed(out, t.crankDeg[k], 6);
+    out += ',';
+    io::csvtext::appendInt(out, t.cycle[k]);
+    out += ',';
+    appendFixed(out, t.cadenceRpm[k], 6);
+    for (const Quat<double>* q : {&t.thigh[k], &t.shank[k]}) {
+      for (double v : {q->w(), q->x(), q->y(), q->z()}) {
+        out += ',';
+        appendFixed(out, v, 9);
+      }
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+/// Writes the whole session directory (creating it and alignment/ when needed).
+inline void writeSession(const Session& s, const std::filesystem::path& dir) {
+  const int offset = s.params.clock.utcOffsetMinutes;
+  writerdetail::writeRecording(s.trial, dir, offset, s.params.optical.enabled);
+  if (s.params.protocol.alignment)
+    writerdetail::writeRecording(s.alignment, dir / "alignment", offset, s.params.optical.enabled);
+  io::csvtext::writeFileAtomically(dir / "truth.json", truthJson(s));
+  io::csvtext::writeFileAtomically(dir / "truth.csv", truthCsv(s));
+}
+
+}  // namespace imujoint::sim
