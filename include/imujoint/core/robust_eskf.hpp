@@ -94,7 +94,8 @@ struct RobustEskfParams {
   /// [s] integral time of the motion drift rate (the gyro offset seen in motion, from the tilt
   /// corrections); 0 turns it off. Default 10.
   Scalar tauDrift = Scalar(10);
-  /// [rad/s] rest: largest deviation of a gyro sample from the low-passed gyro. Default 2 °/s.
+  /// [rad/s] rest: largest deviation of a gyro sample from the low-passed gyro, and largest low-passed
+  /// gyro (so an offset above it is not learnt at rest). Default 2 °/s.
   Scalar restGyroThreshold = Scalar(2 * kRadPerDeg);
   /// [m/s²] rest: largest deviation of an accelerometer sample from the low-passed one. Default 0.5.
   Scalar restAccThreshold = Scalar(0.5);
@@ -204,7 +205,10 @@ public:
     s.restGyro += kRest_ * (gyro - s.restGyro);
     s.restAcc += kRest_ * (acc - s.restAcc);
     const Scalar gThr = params_.restGyroThreshold, aThr = params_.restAccThreshold;
-    const bool still = (gyro - s.restGyro).squaredNorm() < gThr * gThr && (acc - s.restAcc).squaredNorm() < aThr * aThr;
+    // still: every sample close to the low-pass, and the low-passed gyro itself small (a gyro at rest reads
+    // only its offset; without this a constant turn would pass for rest and be learnt as offset)
+    const bool still = (gyro - s.restGyro).squaredNorm() < gThr * gThr && s.restGyro.squaredNorm() < gThr * gThr &&
+                       (acc - s.restAcc).squaredNorm() < aThr * aThr;
     s.restTime = still ? s.restTime + ts_ : Scalar(0);
     s.rest = s.restTime >= params_.restMinTime;
     if (s.rest) {

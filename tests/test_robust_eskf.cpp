@@ -1,0 +1,186 @@
+// RobustEskf (the algorithm of ErrorStateKalman's robust mode) against
+// independently known truth: synthetic IMU signals of analytic motions
+// (gravity and angular velocity written down from the motion, not from the
+// filter), with seeded white noise of a realistic MEMS level.
+#include <imujoint/core/robust_eskf.hpp>
+
+#include "support.hpp"
+
+using namespace imujoint;
+using test::tol;
+
+namespace {
+
+constexpr double kG = 9.81;
+
+/// Angle (deg) between two directions.
+template <class A, class B>
+double angleDeg(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
+  const Eigen::Vector3d x = a.template cast<double>(), y = b.template cast<double>();
+  return std::atan2(x.cross(y).norm(), x.dot(y)) * kDegPerRad;
+}
+
+/// "Up" in the body frame for a body -> global rotation.
+Eigen::Vector3d upInBody(const Eigen::Quaterniond& q) { return q.conjugate() * Eigen::Vector3d::UnitZ(); }
+
+/// Accelerometer reading (physical sign) of a body at rest or turning about its own origin.
+Eigen::Vector3d gravityReading(const Eigen::Quaterniond& q) { return kG * upInBody(q); }
+
+template <class S>
+detail::RobustEskf<S> makeFilter(double ts) {
+  return detail::RobustEskf<S>(detail::RobustEskfParams<S>{}, S(ts));
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("stationary, tilted, constant gyro offset: offset to 0.02 deg/s per axis, tilt to 0.05 deg in 60 s",
+                   S, float, double) {
+  // 100 Hz; gyro white noise 0.1 °/s per sample (0.01 °/s/√Hz, a common MEMS density), accelerometer
+  // white noise 0.02 m/s² per sample (≈ 2 mg). Offset (0.5, -0.8, 1.2) °/s. Truth: the offset we add and
+  // the fixed orientation (35° about a skew axis).
+  const double ts = 0.01;
+  const Eigen::Vector3d offset = Eigen::Vector3d(0.5, -0.8, 1.2) * kRadPerDeg;
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(35 * kRadPerDeg, Eigen::Vector3d(1, 2, 0.5).normalized()));
+  std::mt19937 rng(42);
+  std::normal_distribution<double> gyroNoise(0.0, 0.1 * kRadPerDeg), accNoise(0.0, 0.02);
+  auto f = makeFilter<S>(ts);
+  for (int i = 0; i < 6000; ++i) {
+    const Eigen::Vector3d gyro = offset + Eigen::Vector3d(gyroNoise(rng), gyroNoise(rng), gyroNoise(rng));
+    const Eigen::Vector3d acc = gravityReading(q) + Eigen::Vector3d(accNoise(rng), accNoise(rng), accNoise(rng));
+    f.update(gyro.cast<S>(), acc.cast<S>());
+  }
+  CHECK(f.rest());
+  const Eigen::Vector3d bias = f.gyroBias().template cast<double>();
+  for (int axis = 0; axis < 3; ++axis) {
+    CAPTURE(axis);
+    CHECK(std::abs(bias(axis) - offset(axis)) * kDegPerRad <= 0.02);  // per axis
+  }
+  CHECK(angleDeg(f.up(), upInBody(q)) <= 0.05);
+}
+
+TEST_CASE_TEMPLATE("constant turn about the vertical: tilt kept, heading turns at the analytic rate", S, float, double) {
+  // Body tilted 20° about x, then turning at 90 °/s about global z: q(t) = Rz(wt)·q0. The body-frame rate
+  // q0⁻¹·(0,0,w) and the accelerometer q0⁻¹·(0,0,g) are constant. A turn of 90 °/s must not pass for rest.
+  const double ts = 0.005, w = 90 * kRadPerDeg;
+  const Eigen::Quaterniond q0(Eigen::AngleAxisd(20 * kRadPerDeg, Eigen::Vector3d::UnitX()));
+  const Eigen::Vector3d gyro = q0.conjugate() * Eigen::Vector3d(0, 0, w);
+  const Eigen::Vector3d acc = gravityReading(q0);
+  auto f = makeFilter<S>(ts);
+  Quat<S> at1s = Quat<S>::Identity();
+  const int n = 4000;  // 20 s
+  for (int i = 0; i < n; ++i) {
+    f.update(gyro.cast<S>(), acc.cast<S>());
+    if (i == 200) at1s = f.orientation();
+  }
+  CHECK_FALSE(f.rest());
+  CHECK(angleDeg(f.up(), upInBody(q0)) <= tol<S>(1e-6, 1e-3));
+  IMUJOINT_CHECK_NEAR(f.gyroBias().template cast<double>(), Eigen::Vector3d::Zero(), tol<S>(1e-9, 1e-6));
+  // orientation(t2) · orientation(t1)⁻¹ is the global turn Rz(w·(t2 - t1)), t2 - t1 = (n - 1 - 200)·ts
+  const Eigen::Quaterniond turn = (f.orientation() * at1s.conjugate()).template cast<double>();
+  const Eigen::Quaterniond expected(Eigen::AngleAxisd(w * (n - 1 - 200) * ts, Eigen::Vector3d::UnitZ()));
+  CHECK(turn.angularDistance(expected) * kDegPerRad <= tol<S>(1e-6, 0.05));
+}
+
+TEST_CASE_TEMPLATE("constant turn about a horizontal axis: up follows the analytic rotation", S, float, double) {
+  // q(t) = Ry(30°)·Rx(w t), w = 60 °/s, turning about the sensor's own origin (no centripetal
+  // acceleration). Body-frame rate (w, 0, 0); accelerometer g·q(t)⁻¹·z.
+  const double ts = 0.005, w = 60 * kRadPerDeg;
+  const Eigen::Quaterniond tilt(Eigen::AngleAxisd(30 * kRadPerDeg, Eigen::Vector3d::UnitY()));
+  auto f = makeFilter<S>(ts);
+  double worst = 0;
+  for (int i = 0; i < 6000; ++i) {  // 30 s, five turns
+    const Eigen::Quaterniond q = tilt * Eigen::Quaterniond(Eigen::AngleAxisd(w * i * ts, Eigen::Vector3d::UnitX()));
+    f.update(Eigen::Vector3d(w, 0, 0).cast<S>(), gravityReading(q).cast<S>());
+    worst = std::max(worst, angleDeg(f.up(), upInBody(q)));
+  }
+  // the strapdown step is exact for a constant rate and gravity is then constant in the quasi-inertial
+  // frame, so only rounding remains
+  CHECK(worst <= tol<S>(1e-6, 0.01));
+  CHECK_FALSE(f.rest());
+}
+
+TEST_CASE_TEMPLATE("a 2 g jerk while stationary moves the tilt by less than 0.5 deg", S, float, double) {
+  // 30 s at rest (level), then a horizontal jerk a(t) = 2g·sin(2πt/T), T = 0.5 s, along global x: the
+  // velocity rises to 2gT/π ≈ 3.1 m/s and returns to 0, the sensor moves by D = gT²/π ≈ 0.78 m and stops.
+  // An accelerometer-only tilt would swing by atan(2) ≈ 63°. The reference low-passes a_lin = dv/dt in an
+  // inertial frame, so its error is D·h'(t) with h the three-stage impulse response (stage time
+  // constant tau = tauAcc/3 = 2 s): |h'| <= 0.23/tau² = 0.058/s², i.e. <= 0.045 m/s² or 0.26° of tilt at the
+  // steady motion gain (the gain is lower right after rest). 0.5° leaves room for the drift loop.
+  const double ts = 0.005, period = 0.5;
+  const Eigen::Vector3d offset = Eigen::Vector3d(0.3, 0.2, -0.4) * kRadPerDeg;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> gyroNoise(0.0, 0.1 * kRadPerDeg), accNoise(0.0, 0.02);
+  auto f = makeFilter<S>(ts);
+  double worst = 0;
+  for (int i = 0; i < 12000; ++i) {  // 30 s rest, the jerk, then 29.5 s rest
+    const double t = i * ts - 30.0;
+    Eigen::Vector3d acc(0, 0, kG);
+    if (t >= 0 && t < period) acc.x() += 2 * kG * std::sin(2 * kPi * t / period);
+    acc += Eigen::Vector3d(accNoise(rng), accNoise(rng), accNoise(rng));
+    const Eigen::Vector3d gyro = offset + Eigen::Vector3d(gyroNoise(rng), gyroNoise(rng), gyroNoise(rng));
+    f.update(gyro.cast<S>(), acc.cast<S>());
+    if (t >= 0) worst = std::max(worst, angleDeg(f.up(), Eigen::Vector3d::UnitZ()));
+  }
+  CHECK(worst <= 0.5);
+  // the jerk is not learnt as gyro offset
+  CHECK((f.gyroBias().template cast<double>() - offset).norm() * kDegPerRad <= 0.05);
+}
+
+TEST_CASE_TEMPLATE("reset and state round trip", S, float, double) {
+  const double ts = 0.01;
+  auto f = makeFilter<S>(ts);
+  CHECK_FALSE(f.initialised());
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  auto sample = [&] {
+    return std::make_pair(Eigen::Vector3d(n(rng), n(rng), n(rng)).cast<S>().eval(),
+                          Eigen::Vector3d(n(rng), n(rng), kG + n(rng)).cast<S>().eval());
+  };
+  for (int i = 0; i < 300; ++i) {
+    const auto [g, a] = sample();
+    f.update(g, a);
+  }
+  CHECK(f.initialised());
+  auto copy = makeFilter<S>(ts);
+  copy.setState(f.state());
+  for (int i = 0; i < 300; ++i) {
+    const auto [g, a] = sample();
+    f.update(g, a);
+    copy.update(g, a);
+  }
+  CHECK(f.orientation().coeffs() == copy.orientation().coeffs());
+  CHECK(f.up().norm() == doctest::Approx(1.0).epsilon(tol<S>(1e-12, 1e-5)));
+  f.reset();
+  CHECK_FALSE(f.initialised());
+  // first sample after reset: orientation from the accelerometer alone (tilt of this sample)
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(50 * kRadPerDeg, Eigen::Vector3d(0.3, -1, 0.2).normalized()));
+  f.update(Vec3<S>::Zero(), gravityReading(q).cast<S>());
+  CHECK(angleDeg(f.up(), upInBody(q)) <= tol<S>(1e-9, 1e-3));
+}
+
+TEST_CASE("RobustEskfParams: a non-finite value is rejected") {
+  detail::RobustEskfParams<double> p;
+  p.tauAcc = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH_AS(p.validate(), doctest::Contains("RobustEskfParams.tauAcc = nan"), imujoint::Error);
+}
+
+TEST_CASE("RobustEskfParams: a negative value is rejected") {
+  detail::RobustEskfParams<double> p;
+  p.tauDrift = -1;
+  CHECK_THROWS_WITH_AS(p.validate(), doctest::Contains("RobustEskfParams.tauDrift = -1 s, expected finite and >= 0"),
+                       imujoint::Error);
+}
+
+TEST_CASE("RobustEskfParams: zero where a positive value is needed is rejected") {
+  detail::RobustEskfParams<float> p;
+  p.rateRef = 0;
+  CHECK_THROWS_WITH_AS(detail::RobustEskf<float>(p, 0.01f), doctest::Contains("RobustEskfParams.rateRef = 0 rad/s, expected finite and > 0"),
+                       imujoint::Error);
+}
+
+TEST_CASE("RobustEskf: an invalid sample time is rejected") {
+  CHECK_THROWS_WITH_AS(detail::RobustEskf<double>({}, 0.0), doctest::Contains("RobustEskf: sample time = 0"),
+                       imujoint::Error);
+  CHECK_THROWS_WITH_AS(detail::RobustEskf<double>({}, std::numeric_limits<double>::infinity()),
+                       doctest::Contains("expected a finite sample time > 0"), imujoint::Error);
+}
