@@ -236,6 +236,19 @@ TEST_CASE("knee angle range equals the two-link geometry's law-of-cosines extrem
   CHECK(std::abs(std::remainder(s.truth.peakCrankDeg - psiFar, 360.0)) < 1e-3);
 }
 
+TEST_CASE("TruthModel evaluates the same truth as the session's truth series, at any time") {
+  const sim::Session s = sim::simulate(shortSession(0.2, 5.0), 47);
+  const sim::TruthModel model(s);
+  const sim::TruthSeries& t = s.truth.series;
+  for (std::size_t k = 0; k < t.time.size(); k += 97) {
+    CHECK(model.timeOfEpoch(t.epochMs[k]) == doctest::Approx(t.time[k]).epsilon(1e-12));
+    CHECK(model.kneeDeg(t.time[k]) == t.kneeDeg[k]);
+    CHECK(model.kneeImuDeg(t.time[k]) == t.kneeImuDeg[k]);
+    CHECK(model.crankDeg(t.time[k]) == t.crankDeg[k]);
+    CHECK(model.cadenceRpm(t.time[k]) == t.cadenceRpm[k]);
+  }
+}
+
 TEST_CASE("the default geometry bends the knee from about 65 to about 145 degrees") {
   const sim::Session s = sim::simulate(shortSession(0.2, 2.0), 1);
   CHECK(s.truth.kneeMinDeg > 60.0);

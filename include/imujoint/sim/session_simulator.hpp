@@ -522,6 +522,47 @@ inline double wrap360(double deg) {
 
 }  // namespace simdetail
 
+/// The trial's truth as functions of time, rebuilt from a Session's parameters and seed
+/// (the same crank motion and leg that simulate() used), so it can be evaluated at any
+/// instant — e.g. on a pipeline's resampled grid. t is true time in seconds since the
+/// trial start; an IMU epoch e (ms) is at t = (e − trial.startEpochMs) / 1000.
+class TruthModel {
+public:
+  explicit TruthModel(const Session& s)
+      : leg_(s.params.leg),
+        crank_(makeCrank(s.params, s.seed)),
+        thighMount_(s.truth.thigh.mounting),
+        shankMount_(s.truth.shank.mounting),
+        startEpochMs_(s.trial.startEpochMs) {}
+
+  /// Leg pose (segment frames body → lab, joint and pedal positions) at time t.
+  LegPose pose(double t) const { return leg_.pose(crank_.at(t).angle); }
+  /// True knee angle (deg): 180° − angle between the segment frames.
+  double kneeDeg(double t) const { return LegModel::kneeAngle(pose(t)) * kDegPerRad; }
+  /// 180° − angle between the two IMU frames (segment · mounting).
+  double kneeImuDeg(double t) const {
+    const LegPose p = pose(t);
+    return 180.0 - rotationAngle((p.thigh * thighMount_).transpose() * (p.shank * shankMount_)) * kDegPerRad;
+  }
+  /// Crank angle (deg, [0, 360), pedal-marker convention) and unwrapped (rad).
+  double crankDeg(double t) const { return simdetail::wrap360(crank_.at(t).angle * kDegPerRad); }
+  double crankAngleUnwrapped(double t) const { return crank_.at(t).angle; }
+  /// Instantaneous cadence (rpm).
+  double cadenceRpm(double t) const { return crank_.at(t).rate * 60.0 / (2.0 * kPi); }
+  /// True time of an IMU epoch (ms) of the trial.
+  double timeOfEpoch(std::int64_t epochMs) const { return static_cast<double>(epochMs - startEpochMs_) / 1000.0; }
+
+private:
+  static simdetail::CrankMotion makeCrank(const SessionParams& p, std::uint64_t seed) {
+    Random rng(seed, simdetail::kCadence);
+    return simdetail::CrankMotion(p.cadence, p.protocol.stationarySeconds, p.duration(), rng);
+  }
+  LegModel leg_;
+  simdetail::CrankMotion crank_;
+  Mat3<double> thighMount_, shankMount_;
+  std::int64_t startEpochMs_;
+};
+
 inline void SessionParams::validate() const {
   leg.validate();
   auto finite = [](double v) { return std::isfinite(v); };
