@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include <imujoint/calibration.hpp>
 #include <imujoint/error_state_kalman.hpp>
 #include <imujoint/io/orient_csv.hpp>
 #include <imujoint/sora_rotation.hpp>
@@ -42,6 +43,26 @@ Samples3<double> runEskf(EskfMode mode, const io::OrientInput& in, double ts) {
   p.mode = mode;
   ErrorStateKalmand f(p, ts);
   return f.batch(in.gyro, in.acc).up;
+}
+
+// The paper's use of imufilter (§2.2, §3.4): gyro offset = mean of the
+// stationary window, subtracted; noise parameters by the recipe from the
+// stationary window and from the motion part ("cycling"). BROAD trials start at
+// rest: the stationary window is [0, first movement sample - 1 s), the motion
+// part the rows from the first to the last movement sample.
+Samples3<double> runImufilterPaper(const io::OrientInput& in, const Eigen::MatrixXd& truth, double ts) {
+  Eigen::Index first = 0, last = truth.rows() - 1;
+  while (first < truth.rows() && truth(first, 4) != 1.0) ++first;
+  while (last > first && truth(last, 4) != 1.0) --last;
+  const Eigen::Index still = first - static_cast<Eigen::Index>(1.0 / ts);
+  IMUJOINT_CHECK(still >= 2 && last > first + 2, "evaluate_broad: trial without a rest phase before its motion; "
+                 "expected BROAD's protocol (rest, then movement == 1)");
+  Samples3<double> gyro = in.gyro;
+  gyro.rowwise() -= windowMean(gyro, 0, still).transpose();
+  const ErrorStateKalmand::Params p = imufilterParamsFromWindows(
+      gyro.topRows(still), in.acc.topRows(still), in.acc.middleRows(first, last - first + 1));
+  ErrorStateKalmand f(p, ts);
+  return f.batch(gyro, in.acc).up;
 }
 
 // Pure gyro integration with SORA (eqs. 5-7) from the first accelerometer tilt.
@@ -83,9 +104,9 @@ int main(int argc, char** argv) {
       if (e.path().extension() == ".csv") files.push_back(e.path());
     std::sort(files.begin(), files.end());
     IMUJOINT_CHECK(!files.empty(), argv[1], ": no *.csv files; expected BROAD trial CSVs");
-    std::printf("| trial | imufilter (MATLAB defaults) | robust | sora (gyro only) | VQF |\n");
-    std::printf("|---|---:|---:|---:|---:|\n");
-    double sums[3] = {0, 0, 0};
+    std::printf("| trial | imufilter (MATLAB defaults) | imufilter (paper recipe) | robust | sora (gyro only) | VQF |\n");
+    std::printf("|---|---:|---:|---:|---:|---:|\n");
+    double sums[4] = {0, 0, 0, 0};
     double vqfSum = 0;
     int vqfCount = 0;
     for (const auto& file : files) {
@@ -93,7 +114,8 @@ int main(int argc, char** argv) {
       const Eigen::MatrixXd truth =
           io::readCsvColumns(file.string(), {"opt_qw", "opt_qx", "opt_qy", "opt_qz", "movement"});
       const double ts = 1.0 / rateFromTime(in.time);
-      const double r[3] = {inclinationRmse(runEskf(EskfMode::Imufilter, in, ts), truth),
+      const double r[4] = {inclinationRmse(runEskf(EskfMode::Imufilter, in, ts), truth),
+                           inclinationRmse(runImufilterPaper(in, truth, ts), truth),
                            inclinationRmse(runEskf(EskfMode::Robust, in, ts), truth),
                            inclinationRmse(runSora(in, ts), truth)};
       const std::string stem = file.stem().string();
@@ -104,11 +126,12 @@ int main(int argc, char** argv) {
         vqfSum += v->second;
         ++vqfCount;
       }
-      std::printf("| %s | %.2f | %.2f | %.2f | %s |\n", stem.c_str(), r[0], r[1], r[2], vqf);
-      for (int k = 0; k < 3; ++k) sums[k] += r[k];
+      std::printf("| %s | %.2f | %.2f | %.2f | %.2f | %s |\n", stem.c_str(), r[0], r[1], r[2], r[3], vqf);
+      for (int k = 0; k < 4; ++k) sums[k] += r[k];
     }
     const double n = double(files.size());
-    std::printf("| **mean** | **%.2f** | **%.2f** | **%.2f** | **%.2f** |\n", sums[0] / n, sums[1] / n, sums[2] / n,
+    std::printf("| **mean** | **%.3f** | **%.3f** | **%.3f** | **%.3f** | **%.2f** |\n", sums[0] / n, sums[1] / n,
+                sums[2] / n, sums[3] / n,
                 vqfCount == int(files.size()) && vqfCount == 5 ? kVqfMean : (vqfCount ? vqfSum / vqfCount : std::nan("")));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
