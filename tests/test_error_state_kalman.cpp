@@ -383,3 +383,102 @@ TEST_CASE("imufilterParamsFromWindows: largest per-axis variance of each window,
   CHECK_THROWS_WITH_AS(imufilterParamsFromWindows(gyro.topRows(1), accStill, accCycling),
                        doctest::Contains("expected at least 2"), Error);
 }
+
+// ---- the structured step equals the dense equations of eskf.md ----------------------------------
+
+namespace {
+
+/// eskf.md steps 1-12 written out with dense 9×9 matrices, exactly as the
+/// document states them (no structure exploited): the independent reference.
+struct DenseImufilter {
+  using M9 = Eigen::Matrix<double, 9, 9>;
+  double ts, accNoise, gyroNoise, drift, linNoise, decay, scaling;
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();  // MATLAB frame quaternion, as a point rotation body -> NED
+  Eigen::Vector3d b = Eigen::Vector3d::Zero(), lin = Eigen::Vector3d::Zero();
+  M9 qw = M9::Zero();
+  bool init = false;
+
+  static Eigen::Matrix3d h(const Eigen::Vector3d& v) {
+    Eigen::Matrix3d m;
+    m << 0, v(2), -v(1), -v(2), 0, v(0), v(1), -v(0), 0;
+    return m;
+  }
+  static Eigen::Quaterniond exp(const Eigen::Vector3d& rv) {
+    const double a = rv.norm();
+    return a > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(a, rv / a)) : Eigen::Quaterniond::Identity();
+  }
+
+  void step(const Eigen::Vector3d& gyro, const Eigen::Vector3d& accPhysical) {
+    const Eigen::Vector3d acc = -accPhysical;  // MATLAB's sign
+    if (!init) {
+      const Eigen::Vector3d d = acc.normalized();
+      const Eigen::Vector3d n = (Eigen::Vector3d::UnitX() - d.x() * d).normalized();
+      Eigen::Matrix3d frame;  // rows: north, east, down in body coordinates (MATLAB's frame rotation NED -> body)
+      frame.row(0) = n.transpose();
+      frame.row(1) = d.cross(n).transpose();
+      frame.row(2) = d.transpose();
+      q = Eigen::Quaterniond(frame);  // as a point rotation: body -> NED
+      qw.diagonal() << 6.0923e-6, 6.0923e-6, 6.0923e-6, 7.6154e-5, 7.6154e-5, 7.6154e-5, 9.6236e-3, 9.6236e-3,
+          9.6236e-3;
+      init = true;
+    }
+    const Eigen::Quaterniond prior = q * exp((gyro - b) * ts);
+    const Eigen::Matrix3d frameRotation = prior.toRotationMatrix().transpose();  // MATLAB's rotmat(q, 'frame')
+    const Eigen::Vector3d g = scaling * frameRotation.col(2);
+    const Eigen::Vector3d linPrior = decay * lin;
+    const Eigen::Vector3d z = acc + linPrior - g;
+    Eigen::Matrix<double, 3, 9> hm;
+    hm << h(g), -ts * h(g), Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d qv =
+        (accNoise + linNoise + ts * ts * (drift + gyroNoise)) * Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d s = hm * qw * hm.transpose() + qv;
+    const Eigen::Matrix<double, 9, 3> k = qw * hm.transpose() * s.inverse();
+    const Eigen::Matrix<double, 9, 1> x = k * z;
+    q = (prior * exp(x.head<3>()).conjugate()).normalized();
+    if (q.w() < 0) q.coeffs() = -q.coeffs();
+    b -= x.segment<3>(3);
+    lin = linPrior - x.tail<3>();
+    const M9 p = qw - k * hm * qw;
+    qw.setZero();
+    for (int i = 0; i < 3; ++i) {
+      qw(i, i) = p(i, i) + ts * ts * (p(i + 3, i + 3) + drift + gyroNoise);
+      qw(i + 3, i + 3) = p(i + 3, i + 3) + drift;
+      qw(i, i + 3) = qw(i + 3, i) = -ts * qw(i + 3, i + 3);
+      qw(i + 6, i + 6) = decay * decay * p(i + 6, i + 6) + linNoise;
+    }
+  }
+};
+
+}  // namespace
+
+TEST_CASE("imufilter mode equals the dense equations of eskf.md, sample by sample") {
+  for (double scaling : {9.81, 1.0}) {
+    CAPTURE(scaling);
+    ErrorStateKalmand::Params p;
+    p.mode = EskfMode::Imufilter;
+    p.gyroscopeDriftNoise = 2e-9;
+    p.linearAccelerationDecay = 0.25;
+    p.gravityScaling = scaling;
+    const double ts = 1.0 / 285.714;
+    ErrorStateKalmand f(p, ts);
+    DenseImufilter dense{ts, p.accelerometerNoise, p.gyroscopeNoise, p.gyroscopeDriftNoise,
+                         p.linearAccelerationNoise, p.linearAccelerationDecay, scaling};
+    for (int n = 0; n < 3000; ++n) {
+      const double t = n * ts;
+      const Eigen::Vector3d gyro(1.5 * std::sin(1.3 * t), 0.8 * std::cos(0.7 * t) + 0.01, 2.0 * std::sin(0.4 * t + 1));
+      const Eigen::Vector3d acc = 9.81 * Eigen::Vector3d(0.3 * std::sin(0.5 * t), 0.2 * std::cos(0.9 * t), 1.0).normalized() +
+                                  Eigen::Vector3d(1.5 * std::sin(6 * t), 0.8 * std::cos(5 * t), 0.5 * std::sin(7 * t));
+      f.update(gyro, acc);
+      dense.step(gyro, acc);
+      const auto& s = f.state().imufilter;
+      REQUIRE(test::rotationDistance(s.orientationNed, dense.q) <= 1e-9);
+      REQUIRE((s.gyroOffset - dense.b).norm() <= 1e-11);
+      REQUIRE((s.linearAcceleration - dense.lin).norm() <= 1e-9);
+      for (int i = 0; i < 3; ++i) {
+        REQUIRE(s.qwOrientation(i) == doctest::Approx(dense.qw(i, i)).epsilon(1e-9));
+        REQUIRE(s.qwCross(i) == doctest::Approx(dense.qw(i, i + 3)).epsilon(1e-9));
+        REQUIRE(s.qwLinearAcceleration(i) == doctest::Approx(dense.qw(i + 6, i + 6)).epsilon(1e-9));
+      }
+    }
+  }
+}
