@@ -184,3 +184,15 @@ TEST_CASE("RobustEskf: an invalid sample time is rejected") {
   CHECK_THROWS_WITH_AS(detail::RobustEskf<double>({}, std::numeric_limits<double>::infinity()),
                        doctest::Contains("expected a finite sample time > 0"), imujoint::Error);
 }
+
+TEST_CASE_TEMPLATE("free fall from the first sample: the gyro alone carries the orientation, state stays finite", S,
+                   float, double) {
+  // A zero accelerometer gives no gravity reference at all; a constant 30 °/s turn about x must then be
+  // integrated exactly: after 2 s the orientation is Rx(60°) (the initial orientation is the identity).
+  const double ts = 0.01, w = 30 * kRadPerDeg;
+  auto f = makeFilter<S>(ts);
+  for (int i = 0; i <= 200; ++i) f.update(Vec3<S>(S(w), S(0), S(0)), Vec3<S>::Zero());
+  REQUIRE(f.orientation().coeffs().allFinite());
+  const Eigen::Quaterniond expected(Eigen::AngleAxisd(w * 200 * ts, Eigen::Vector3d::UnitX()));
+  CHECK(f.orientation().template cast<double>().angularDistance(expected) * kDegPerRad <= tol<S>(1e-9, 1e-3));
+}

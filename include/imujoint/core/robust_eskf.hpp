@@ -187,18 +187,22 @@ public:
     s.stage2 += k * (s.stage1 - s.stage2);
     s.gravityI += k * (s.stage2 - s.gravityI);
 
-    // 3. tilt: turn q_E (about a horizontal axis) so that q_E * gravityI points up
+    // 3. tilt: turn q_E (about a horizontal axis) so that q_E * gravityI points up. (No reference at all,
+    // e.g. free fall from the first sample on: gyro only.)
     const Vec3<Scalar> up = s.qE * s.gravityI;
-    const Vec3<Scalar> u = up / up.norm();
-    const Quat<Scalar> corr = tiltToUp<Scalar>(u);
-    s.qE = corr * s.qE;
-    renormalise(s.qE);
+    const Scalar upNorm = up.norm();
+    if (upNorm > Scalar(1e-3)) {
+      const Quat<Scalar> corr = tiltToUp<Scalar>(up / upNorm);
+      s.qE = corr * s.qE;
+      renormalise(s.qE);
 
-    // 4a. motion drift: the correction, seen as a missing body-frame rotation, integrated (PI loop's I part)
-    if (kDrift_ > Scalar(0) && !s.rest) {
-      // corr = [w, v] with v = half the (global, horizontal) rotation vector; map it to the body frame
-      const Vec3<Scalar> missing = Scalar(2) * (orientation().conjugate() * Vec3<Scalar>(corr.x(), corr.y(), Scalar(0)));
-      s.motionDrift -= kDrift_ * missing;
+      // 4a. motion drift: the correction, seen as a missing body-frame rotation, integrated (the PI loop's
+      // I part). corr = [w, v], v = half the (global, horizontal) rotation vector; mapped to the body frame.
+      if (kDrift_ > Scalar(0) && !s.rest) {
+        const Vec3<Scalar> missing =
+            Scalar(2) * (orientation().conjugate() * Vec3<Scalar>(corr.x(), corr.y(), Scalar(0)));
+        s.motionDrift -= kDrift_ * missing;
+      }
     }
 
     // 4b. rest detection; at rest the low-passed gyro is the offset
