@@ -346,6 +346,22 @@ TEST_CASE("the same seed gives byte-identical files, another seed different ones
   CHECK(files == 12);  // 5 + 5 in alignment/ + truth.json + truth.csv
 }
 
+TEST_CASE("without optical system and alignment recording only the IMU files and the truth are written") {
+  sim::SessionParams p = shortSession(0.1, 5.0);
+  p.optical.enabled = false;
+  p.protocol.alignment = false;
+  const fs::path dir = scratchDir("imu_only");
+  sim::writeSession(sim::simulate(p, 53), dir);
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  CHECK(names == std::vector<std::string>{"shank_acc.csv", "shank_gyro.csv", "thigh_acc.csv", "thigh_gyro.csv",
+                                          "truth.csv", "truth.json"});
+  const std::string json = slurp(dir / "truth.json");
+  CHECK(json.find("nan") == std::string::npos);
+  CHECK(json.find("\"enabled\": false") != std::string::npos);
+}
+
 TEST_CASE("eqs. 1-3 on the true gravity give the true knee angle exactly for a hinge knee, nearly otherwise") {
   sim::SessionParams p = shortSession(0.3, 2.0);
   p.thigh = sim::ImuParams::ideal();

@@ -34,6 +34,7 @@ inline void appendFixed(std::string& out, double v, int decimals) {
     out += "nan";
     return;
   }
+  IMUJOINT_ASSERT(decimals >= 0 && decimals <= 12);
   static const double kPow10[] = {1, 10, 100, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12};
   const double scaled = std::round(v * kPow10[decimals]);
   if (std::abs(scaled) < 9e18) {

@@ -658,6 +658,8 @@ inline Session simulate(const SessionParams& params, std::uint64_t seed) {
   session.params = params;
   session.seed = seed;
   SessionTruth& truth = session.truth;
+  truth.thighHeld.fill(Quat<double>::Identity());  // stays so when there is no alignment recording
+  truth.shankHeld.fill(Quat<double>::Identity());
   const LegModel leg(params.leg);
   const double duration = params.duration();
   const double start = params.protocol.stationarySeconds;

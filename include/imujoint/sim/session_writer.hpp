@@ -11,6 +11,7 @@
 /// Every file goes through a temporary name and a rename; JSON is written by hand.
 #include <filesystem>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "imujoint/io/csv_text.hpp"
@@ -41,7 +42,10 @@ inline io::ReferenceTable toReference(const OpticalStream& o) {
 }
 
 inline void writeRecording(const Recording& r, const std::filesystem::path& dir, int utcOffsetMinutes, bool reference) {
-  std::filesystem::create_directories(dir);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  IMUJOINT_CHECK(!ec && std::filesystem::is_directory(dir), dir.string(), ": cannot create the session directory (",
+                 ec ? ec.message() : std::string("exists and is not a directory"), ")");
   io::writeMetabaseCsv(dir / "thigh_acc.csv", toMetabase(r.thigh.acc, false, utcOffsetMinutes));
   io::writeMetabaseCsv(dir / "thigh_gyro.csv", toMetabase(r.thigh.gyro, true, utcOffsetMinutes));
   io::writeMetabaseCsv(dir / "shank_acc.csv", toMetabase(r.shank.acc, false, utcOffsetMinutes));
@@ -206,7 +210,7 @@ inline std::string truthJson(const Session& s) {
       .close();
   j.open("alignment").boolean("enabled", p.protocol.alignment).num("duration_s", s.alignment.duration);
   j.openArray("holds");
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < (p.protocol.alignment ? 4 : 0); ++k) {
     j.open()
         .integer("state", k)
         .num("start_s", t.holdStart[static_cast<std::size_t>(k)])
