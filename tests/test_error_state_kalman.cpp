@@ -115,6 +115,8 @@ TEST_CASE_TEMPLATE("constant rate about a horizontal axis: up follows the analyt
     }
     CHECK(worstLate <= 0.05);
     CHECK(f.gyroOffset().template cast<double>().norm() * kDegPerRad <= 0.02);  // true offset: 0
+    // The angular velocity output is the gyro less the offset it was integrated with.
+    IMUJOINT_CHECK_NEAR(f.angularVelocity().template cast<double>(), Eigen::Vector3d(w, 0, 0), 0.02 * kRadPerDeg);
   }
 }
 
@@ -230,6 +232,7 @@ TEST_CASE_TEMPLATE("state get/set round trip reproduces the outputs exactly", S,
     CHECK(b.orientation().coeffs() == a.orientation().coeffs());
     CHECK(b.up() == a.up());
     CHECK(b.gyroOffset() == a.gyroOffset());
+    CHECK(b.angularVelocity() == a.angularVelocity());
     CHECK(b.skippedSamples() == a.skippedSamples());
   }
 }

@@ -154,6 +154,7 @@ public:
   struct State {
     ImufilterState imufilter;
     typename Robust::State robust;
+    Vec3<Scalar> angularVelocity = Vec3<Scalar>::Zero();  ///< rad/s, gyro minus the offset used in the last step
     std::uint64_t skippedSamples = 0;
   };
 
@@ -189,6 +190,7 @@ public:
     imu_.qwGyroOffset.setConstant(params_.initialGyroOffsetVariance);
     imu_.qwLinearAcceleration.setConstant(params_.initialLinearAccelerationVariance);
     robust_.reset();
+    rate_.setZero();
     skipped_ = 0;
   }
 
@@ -209,12 +211,14 @@ public:
         ++skipped_;
         return false;
       }
+      rate_ = g - imu_.gyroOffset;
       imufilterStep(g, a);
     } else {
       if (IMUJOINT_UNLIKELY(!robust_.initialised()) && !(a.squaredNorm() > Scalar(0))) {
         ++skipped_;
         return false;
       }
+      rate_ = g - robust_.gyroBias();
       robust_.update(g, a);
     }
     return true;
@@ -268,15 +272,19 @@ public:
   Vec3<Scalar> gyroOffset() const {
     return params_.mode == Mode::Robust ? robust_.gyroBias() : imu_.gyroOffset;
   }
+  /// Angular velocity of the last used sample, rad/s, body frame: the gyro minus
+  /// the offset estimate that sample was integrated with (eskf.md step 13).
+  Vec3<Scalar> angularVelocity() const { return rate_; }
   /// True once a usable sample has started the filter.
   bool initialised() const { return params_.mode == Mode::Robust ? robust_.initialised() : imu_.initialised; }
   /// Samples skipped since construction / reset (non-finite, or zero first accelerometer).
   std::uint64_t skippedSamples() const { return skipped_; }
 
-  State state() const { return State{imu_, robust_.state(), skipped_}; }
+  State state() const { return State{imu_, robust_.state(), rate_, skipped_}; }
   void setState(const State& s) {
     imu_ = s.imufilter;
     robust_.setState(s.robust);
+    rate_ = s.angularVelocity;
     skipped_ = s.skippedSamples;
   }
   const Params& params() const { return params_; }
@@ -381,6 +389,7 @@ private:
   Scalar decay2_ = Scalar(0);
   ImufilterState imu_;
   Robust robust_;
+  Vec3<Scalar> rate_ = Vec3<Scalar>::Zero();
   std::uint64_t skipped_ = 0;
 };
 
