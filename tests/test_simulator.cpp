@@ -115,6 +115,36 @@ TEST_CASE("over whole crank cycles the lab-frame acceleration averages to zero (
   }
 }
 
+TEST_CASE("noise-free accelerometer = Rᵀ(p̈ + g·e_z), with p̈ from the sensor's path differenced in time") {
+  sim::SessionParams p = shortSession(0.2, 3.0);
+  p.thigh = sim::ImuParams::ideal();
+  p.shank = sim::ImuParams::ideal();
+  const sim::Session s = sim::simulate(p, 59);
+  const sim::TruthModel model(s);
+  // The sensor's position from the leg pose at any instant (thigh: from the knee up the
+  // thigh; shank: from the ankle up the shank; then out along the lateral axis).
+  auto position = [&](bool thigh, double t) {
+    const sim::LegPose pose = model.pose(t);
+    const Mat3<double>& seg = thigh ? pose.thigh : pose.shank;
+    const Vec3<double>& distal = thigh ? pose.knee : pose.ankle;
+    const double length = thigh ? p.leg.thighLength : p.leg.shankLength;
+    return Vec3<double>(distal + p.thigh.positionFraction * length * seg.col(0) + p.thigh.lateralOffset * seg.col(2));
+  };
+  int checked = 0;
+  for (const bool thigh : {true, false}) {
+    const sim::ImuStream& acc = thigh ? s.trial.thigh.acc : s.trial.shank.acc;
+    for (std::size_t k = 0; k < acc.time.size(); k += 7) {
+      const double t = acc.time[k], h = 1e-3;
+      // Central second difference in time: error h²/12·|p''''| ≈ 1e-4 m/s² here.
+      const Vec3<double> a = (position(thigh, t + h) - 2.0 * position(thigh, t) + position(thigh, t - h)) / (h * h);
+      const Vec3<double> expected = acc.orientation[k].conjugate() * (a + Vec3<double>(0, 0, kGravity));
+      IMUJOINT_CHECK_NEAR(acc.values.row(static_cast<Eigen::Index>(k)).transpose(), expected, 2e-3);
+      ++checked;
+    }
+  }
+  CHECK(checked > 400);  // spin-up (large crank acceleration) and steady pedalling included
+}
+
 TEST_CASE("noise-free gyro integrated from the true start orientation stays on the true orientation") {
   sim::SessionParams p = shortSession(0.5, 2.0);
   p.thigh = sim::ImuParams::ideal();
