@@ -70,7 +70,8 @@ Samples3<double> runSora(const io::OrientInput& in, double ts) {
   Samples3<double> up(in.gyro.rows(), 3);
   Quat<double> q = Quat<double>::FromTwoVectors(in.acc.row(0).transpose(), Eigen::Vector3d::UnitZ());
   for (Eigen::Index i = 0; i < in.gyro.rows(); ++i) {
-    if (i > 0 && in.gyro.row(i).allFinite()) q = (q * SoraRotation<double>(in.gyro.row(i).transpose(), ts).quaternion()).normalized();
+    if (i > 0 && in.gyro.row(i).allFinite())
+      q = (q * SoraRotation<double>(in.gyro.row(i).transpose(), ts).quaternion()).normalized();
     up.row(i) = (q.conjugate() * Eigen::Vector3d::UnitZ()).transpose();
   }
   return up;
@@ -104,7 +105,8 @@ int main(int argc, char** argv) {
       if (e.path().extension() == ".csv") files.push_back(e.path());
     std::sort(files.begin(), files.end());
     IMUJOINT_CHECK(!files.empty(), argv[1], ": no *.csv files; expected BROAD trial CSVs");
-    std::printf("| trial | imufilter (MATLAB defaults) | imufilter (paper recipe) | robust | sora (gyro only) | VQF |\n");
+    std::printf("| trial | imufilter (MATLAB defaults) | imufilter (paper recipe) | robust | sora (gyro only) "
+                "| VQF |\n");
     std::printf("|---|---:|---:|---:|---:|---:|\n");
     double sums[4] = {0, 0, 0, 0};
     double vqfSum = 0;
@@ -132,7 +134,7 @@ int main(int argc, char** argv) {
     const double n = double(files.size());
     std::printf("| **mean** | **%.3f** | **%.3f** | **%.3f** | **%.3f** | **%.2f** |\n", sums[0] / n, sums[1] / n,
                 sums[2] / n, sums[3] / n,
-                vqfCount == int(files.size()) && vqfCount == 5 ? kVqfMean : (vqfCount ? vqfSum / vqfCount : std::nan("")));
+                vqfCount == 5 && files.size() == 5 ? kVqfMean : (vqfCount ? vqfSum / vqfCount : std::nan("")));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;

@@ -49,7 +49,8 @@ TEST_CASE_TEMPLATE("first sample: tilt from the accelerometer, body x to north, 
     REQUIRE(f.initialised());
     CHECK(angleDeg(f.up(), upTrue) <= tol<S>(1e-9, 1e-3));
     // orientation() maps the up axis in the body frame to global z.
-    IMUJOINT_CHECK_NEAR((f.orientation() * f.up()).template cast<double>(), Eigen::Vector3d::UnitZ(), tol<S>(1e-12, 1e-5));
+    IMUJOINT_CHECK_NEAR((f.orientation() * f.up()).template cast<double>(), Eigen::Vector3d::UnitZ(),
+                        tol<S>(1e-12, 1e-5));
     IMUJOINT_CHECK_NEAR(f.matrix().template cast<double>(), f.orientation().toRotationMatrix().template cast<double>(),
                         tol<S>(1e-14, 1e-6));
     if (mode == EskfMode::Imufilter) {
@@ -78,7 +79,8 @@ void constantRateAboutUp(EskfMode mode) {
     f.update(gyro, acc);
     CHECK(angleDeg(f.up(), Eigen::Vector3d::UnitZ()) <= tol<S>(1e-9, 1e-3));
     if (n % 100 == 0) {
-      const Eigen::Quaterniond expected = Eigen::Quaterniond(Eigen::AngleAxisd(w * ts * n, Eigen::Vector3d::UnitZ())) * q0;
+      const Eigen::Quaterniond expected =
+          Eigen::Quaterniond(Eigen::AngleAxisd(w * ts * n, Eigen::Vector3d::UnitZ())) * q0;
       CHECK(test::rotationDistance(f.orientation().template cast<double>(), expected) <= tol<S>(1e-9, 1e-4));
     }
   }
@@ -181,7 +183,8 @@ void feed(ErrorStateKalman<S>& f, int from, int to) {
 }
 }  // namespace
 
-TEST_CASE_TEMPLATE("a non-finite sample is skipped, counted, and leaves the state exactly as it was", S, float, double) {
+TEST_CASE_TEMPLATE("a non-finite sample is skipped, counted, and leaves the state exactly as it was", S, float,
+                   double) {
   const S nan = std::numeric_limits<S>::quiet_NaN(), inf = std::numeric_limits<S>::infinity();
   for (EskfMode mode : kModes) {
     CAPTURE(name(mode));
@@ -469,7 +472,8 @@ TEST_CASE("imufilter mode equals the dense equations of eskf.md, sample by sampl
     for (int n = 0; n < 3000; ++n) {
       const double t = n * ts;
       const Eigen::Vector3d gyro(1.5 * std::sin(1.3 * t), 0.8 * std::cos(0.7 * t) + 0.01, 2.0 * std::sin(0.4 * t + 1));
-      const Eigen::Vector3d acc = 9.81 * Eigen::Vector3d(0.3 * std::sin(0.5 * t), 0.2 * std::cos(0.9 * t), 1.0).normalized() +
+      const Eigen::Vector3d acc =
+          9.81 * Eigen::Vector3d(0.3 * std::sin(0.5 * t), 0.2 * std::cos(0.9 * t), 1.0).normalized() +
                                   Eigen::Vector3d(1.5 * std::sin(6 * t), 0.8 * std::cos(5 * t), 0.5 * std::sin(7 * t));
       f.update(gyro, acc);
       dense.step(gyro, acc);

@@ -48,7 +48,8 @@ UpErrors run(const sim::Session& s, bool shank, EskfMode mode) {
     const Eigen::RowVector3d offset = windowMean(gyro, 0, still).transpose();
     gyro.rowwise() -= offset;
     const auto cyclingStart = static_cast<Eigen::Index>(s.truth.rampEnd / ts);
-    p = imufilterParamsFromWindows(gyro.topRows(still), acc.topRows(still), acc.middleRows(cyclingStart, n - cyclingStart));
+    p = imufilterParamsFromWindows(gyro.topRows(still), acc.topRows(still),
+                                   acc.middleRows(cyclingStart, n - cyclingStart));
   } else {
     p.mode = EskfMode::Robust;  // raw gyro: the robust mode estimates the offset itself
   }
