@@ -32,7 +32,7 @@ void BM_Simulate20MinuteSession(benchmark::State& state) {
 }
 BENCHMARK(BM_Simulate20MinuteSession)->Unit(benchmark::kMillisecond)->Iterations(3);
 
-// Writing the session directory (13 files, ~220 MB... see docs/simulator.md) to the temp dir.
+// Writing the session directory (12 files, 84 MB) to the temp dir.
 void BM_Write20MinuteSession(benchmark::State& state) {
   const imujoint::sim::Session s = imujoint::sim::simulate(twentyMinutes(), 1);
   const auto dir = std::filesystem::temp_directory_path() / "imujoint_bench_simulator";
