@@ -50,28 +50,31 @@ void checkGravityPair(const Eigen::MatrixBase<D1>& g1, const Eigen::MatrixBase<D
 }
 }  // namespace detail
 
+namespace detail {
+/// One segment angle per row of an N×3 gravity series, after checking it.
+template <class Derived, class SegmentAngle>
+Series<typename Derived::Scalar> segmentAngles(const Eigen::MatrixBase<Derived>& g, const char* name,
+                                               SegmentAngle angleOf) {
+  using Scalar = typename Derived::Scalar;
+  checkCols(g, 3, name);
+  checkRows(g, 1, name);
+  checkFinite(g, name);
+  Series<Scalar> out(g.rows());
+  for (Eigen::Index n = 0; n < g.rows(); ++n) out(n) = angleOf(Vec3<Scalar>(g.row(n).transpose()));
+  return out;
+}
+}  // namespace detail
+
 /// β per sample of an N×3 thigh gravity series (eq. 2).
 template <class Derived>
 Series<typename Derived::Scalar> thighAngles(const Eigen::MatrixBase<Derived>& g1) {
-  using Scalar = typename Derived::Scalar;
-  detail::checkCols(g1, 3, "thighAngles: thigh gravity g1");
-  detail::checkRows(g1, 1, "thighAngles: thigh gravity g1");
-  detail::checkFinite(g1, "thighAngles: thigh gravity g1");
-  Series<Scalar> out(g1.rows());
-  for (Eigen::Index n = 0; n < g1.rows(); ++n) out(n) = thighAngle<Scalar>(g1.row(n).transpose());
-  return out;
+  return detail::segmentAngles(g1, "thighAngles: thigh gravity g1", thighAngle<typename Derived::Scalar>);
 }
 
 /// γ per sample of an N×3 shank gravity series (eq. 3).
 template <class Derived>
 Series<typename Derived::Scalar> shankAngles(const Eigen::MatrixBase<Derived>& g2) {
-  using Scalar = typename Derived::Scalar;
-  detail::checkCols(g2, 3, "shankAngles: shank gravity g2");
-  detail::checkRows(g2, 1, "shankAngles: shank gravity g2");
-  detail::checkFinite(g2, "shankAngles: shank gravity g2");
-  Series<Scalar> out(g2.rows());
-  for (Eigen::Index n = 0; n < g2.rows(); ++n) out(n) = shankAngle<Scalar>(g2.row(n).transpose());
-  return out;
+  return detail::segmentAngles(g2, "shankAngles: shank gravity g2", shankAngle<typename Derived::Scalar>);
 }
 
 /// α per sample from N×3 thigh and shank gravity series (eq. 1).
