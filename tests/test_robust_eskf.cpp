@@ -196,3 +196,37 @@ TEST_CASE_TEMPLATE("free fall from the first sample: the gyro alone carries the 
   const Eigen::Quaterniond expected(Eigen::AngleAxisd(w * 200 * ts, Eigen::Vector3d::UnitX()));
   CHECK(f.orientation().template cast<double>().angularDistance(expected) * kDegPerRad <= tol<S>(1e-9, 1e-3));
 }
+
+namespace {
+/// Free fall (no gravity reference: the gyro alone carries the orientation) through the coning motion
+/// q(t) = Rz(a t)·Rx(b t), a = 360 °/s, b = 540 °/s, for 1 s at `hz`, the gyro giving the exact mean body rate
+/// over each sample interval (as an integrating IMU does). Body rate ω(t) = (b, a sin bt, a cos bt), whose
+/// axis turns, so the per-sample rotations do not commute. Returns the orientation error at 1 s in degrees.
+template <class S>
+double coningErrorDeg(double hz) {
+  const double ts = 1 / hz, a = 2 * kPi, b = 3 * kPi;
+  const int n = static_cast<int>(std::lround(hz));
+  auto f = makeFilter<S>(ts);
+  f.update(Vec3<S>::Zero(), Vec3<S>::Zero());  // t = 0: identity, like the truth
+  for (int i = 1; i <= n; ++i) {
+    const double t0 = (i - 1) * ts, t1 = i * ts;
+    const Eigen::Vector3d mean(b, a * (std::cos(b * t0) - std::cos(b * t1)) / (b * ts),
+                               a * (std::sin(b * t1) - std::sin(b * t0)) / (b * ts));
+    f.update(mean.cast<S>(), Vec3<S>::Zero());
+  }
+  const Eigen::Quaterniond truth = Eigen::Quaterniond(Eigen::AngleAxisd(a * n * ts, Eigen::Vector3d::UnitZ())) *
+                                   Eigen::AngleAxisd(b * n * ts, Eigen::Vector3d::UnitX());
+  return f.orientation().template cast<double>().angularDistance(truth) * kDegPerRad;
+}
+}  // namespace
+
+TEST_CASE_TEMPLATE("coning motion: the strapdown error falls at least like Ts^3 (two-sample coning correction)", S,
+                   float, double) {
+  // Integrating each interval's mean rate as one rotation vector leaves a non-commutativity error of second
+  // order in Ts (halving Ts divides it by 4). The two-sample coning term θ_prev × θ / 12 removes the leading
+  // part, leaving third order (÷ 8). Asking for more than ÷ 6 tells the two apart.
+  const double e100 = coningErrorDeg<S>(100), e200 = coningErrorDeg<S>(200);
+  CAPTURE(e100);
+  CAPTURE(e200);
+  CHECK(e100 / e200 >= 6.0);
+}

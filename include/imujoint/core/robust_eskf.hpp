@@ -16,7 +16,8 @@
 ///
 /// Design (docs/robust-eskf.md has the equations and the evidence):
 ///  1. Strapdown: the gyro, less its offset, is integrated into q_I: body -> a
-///     quasi-inertial frame I that drifts only by the gyro errors.
+///     quasi-inertial frame I that drifts only by the gyro errors (with the
+///     two-sample coning correction).
 ///  2. Gravity reference: every accelerometer sample is rotated into I and
 ///     low-passed there (three equal first-order stages). Linear acceleration is
 ///     the derivative of a bounded velocity, so its mean over seconds in an
@@ -141,6 +142,7 @@ public:
     Scalar refVariance = Scalar(0);                 ///< Kalman variance of the reference (units of q0·s)
     Vec3<Scalar> gyroBias = Vec3<Scalar>::Zero();   ///< rad/s, offset measured at rest
     Vec3<Scalar> motionDrift = Vec3<Scalar>::Zero();  ///< rad/s, extra offset seen in motion
+    Vec3<Scalar> prevInc = Vec3<Scalar>::Zero();    ///< previous strapdown increment, rad
     Vec3<Scalar> restGyro = Vec3<Scalar>::Zero();   ///< low-passed gyro, rad/s
     Vec3<Scalar> restAcc = Vec3<Scalar>::Zero();    ///< low-passed accelerometer, m/s²
     Scalar restTime = Scalar(0);                    ///< [s] time both deviations stayed below threshold
@@ -173,9 +175,13 @@ public:
       initialise(gyro, acc);
       return;
     }
-    // 1. strapdown, body frame increment
+    // 1. strapdown, body frame increment. The two-sample coning term θ_prev × θ / 12 is the second-order
+    // part of the rotation vector when the rate's axis changes within the sample (the Bortz equation with
+    // the rate linear between samples; no constant to tune). It matters at low rates and fast turns.
     const Vec3<Scalar> rate = gyro - s.gyroBias - s.motionDrift;
-    s.qI = s.qI * expSmall<Scalar>(rate * ts_);
+    const Vec3<Scalar> inc = rate * ts_;
+    s.qI = s.qI * expSmall<Scalar>(inc + s.prevInc.cross(inc) / Scalar(12));
+    s.prevInc = inc;
     renormalise(s.qI);
 
     // 2. gravity reference in I: Kalman gain from the gyro error model, three equal stages
