@@ -230,3 +230,61 @@ TEST_CASE_TEMPLATE("coning motion: the strapdown error falls at least like Ts^3 
   CAPTURE(e200);
   CHECK(e100 / e200 >= 6.0);
 }
+
+namespace {
+/// q(t) = Ry(30°)·Rx(w t): a steady turn at w about body x, which points along (cos30°, 0, -sin30°) in the
+/// global frame; body y and z turn about it. Gyro offset (0.5, 0.3, -0.4) °/s, never seen at rest (there is
+/// no rest). Returns the largest tilt error (deg) over the last `tail` seconds; `bias` gets the offset estimate.
+template <class S>
+double steadyTurn(double wDegPerS, double seconds, double tail, Eigen::Vector3d& bias, bool& rest) {
+  const double ts = 0.005, w = wDegPerS * kRadPerDeg;
+  const Eigen::Vector3d offset = Eigen::Vector3d(0.5, 0.3, -0.4) * kRadPerDeg;
+  const Eigen::Quaterniond tilt(Eigen::AngleAxisd(30 * kRadPerDeg, Eigen::Vector3d::UnitY()));
+  auto f = makeFilter<S>(ts);
+  const int n = static_cast<int>(std::lround(seconds / ts));
+  double worst = 0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Quaterniond q = tilt * Eigen::Quaterniond(Eigen::AngleAxisd(w * i * ts, Eigen::Vector3d::UnitX()));
+    f.update((Eigen::Vector3d(w, 0, 0) + offset).cast<S>(), gravityReading(q).cast<S>());
+    if (i * ts >= seconds - tail) worst = std::max(worst, angleDeg(f.up(), upInBody(q)));
+  }
+  bias = f.gyroBias().template cast<double>() - offset;  // the error of the estimate
+  rest = f.rest();
+  return worst;
+}
+}  // namespace
+
+TEST_CASE_TEMPLATE("slow steady turn with an offset never seen at rest: all three components learnt in motion", S,
+                   float, double) {
+  // At 5 °/s every body-frame component of the offset has a horizontal part that changes slowly enough for
+  // the reference to follow, so all three are observable from gravity. Without the drift estimate the
+  // reference would lag the drifting frame by about tauAcc · |offset| (several degrees); with it the offset,
+  // and hence the lag, go to zero.
+  Eigen::Vector3d err;
+  bool rest = true;
+  const double worst = steadyTurn<S>(5, 300, 60, err, rest);
+  CHECK_FALSE(rest);
+  for (int axis = 0; axis < 3; ++axis) {
+    CAPTURE(axis);
+    CHECK(std::abs(err(axis)) * kDegPerRad <= 0.01);
+  }
+  CHECK(worst <= 0.05);
+}
+
+TEST_CASE_TEMPLATE("fast steady turn: the drift estimate stays bounded (no wrong-phase feedback) for 10 min", S, float,
+                   double) {
+  // At 60 °/s the offset's components along body y and z turn with the body once per 6 s, faster than the
+  // reference (6 s) follows: the frame error they cause circles with radius |b_yz|/w = 0.48° and does not
+  // grow, so they are nearly unobservable and the estimate must not make them worse. The component along
+  // the turn axis (body x) keeps a fixed horizontal part and is observable. Truth: |b_yz| = 0.5 °/s, so a
+  // bounded estimate has an error <= 0.5 °/s on y and z and a tilt error <= 0.48° plus the x residual.
+  // (Mapping the corrections with the current instead of the low-passed rotation feeds these components
+  // back with ≈ 190° phase: the error grew to 20 °/s and the tilt to 22° in 10 min.)
+  Eigen::Vector3d err;
+  bool rest = true;
+  const double worst = steadyTurn<S>(60, 600, 60, err, rest);
+  CHECK_FALSE(rest);
+  CHECK(std::abs(err.x()) * kDegPerRad <= 0.01);
+  CHECK(err.tail<2>().norm() * kDegPerRad <= 0.5);
+  CHECK(worst <= 0.5);
+}

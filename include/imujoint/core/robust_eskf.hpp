@@ -32,9 +32,17 @@
 ///     each sample so that the reference points up; output q = q_E * q_I.
 ///  4. Gyro offset: at rest (gyro and accelerometer within thresholds of their
 ///     low-pass for a while) the low-passed gyro is the offset. In motion the
-///     tilt corrections, mapped back to the body frame, are integrated into a
-///     motion drift rate (the integral part of a PI loop; only its horizontal
-///     part is observable, which the mapping respects), released again at rest.
+///     tilt corrections are integrated into a motion drift rate (the integral
+///     part of a PI loop), released again at rest. A body-frame offset reaches
+///     the reference through the same three-stage low-pass, so the corrections
+///     are mapped to the body frame with the low-passed body -> I rotation (the
+///     true regressor), not the current one: components that turn with the body
+///     faster than the reference can follow are then (correctly) seen as
+///     unobservable instead of feeding back with the wrong phase, which made a
+///     steady 60 °/s turn diverge. Only the horizontal part is used. The
+///     integral time grows with the time in motion (a running mean of the
+///     corrections) from tauAcc up to tauDrift.
+#include <algorithm>
 #include <cmath>
 
 #include "imujoint/core/checks.hpp"
@@ -92,8 +100,9 @@ struct RobustEskfParams {
   /// quasi-inertial frame equals the offset's: the process noise is q0·(1 + |w|/rateRef), i.e. it
   /// grows with the angle turned through. Default 5 rad/s (≈ 290 °/s).
   Scalar rateRef = Scalar(5);
-  /// [s] integral time of the motion drift rate (the gyro offset seen in motion, from the tilt
-  /// corrections); 0 turns it off. Default 10.
+  /// [s] longest integral time of the motion drift rate (the gyro offset seen in motion, from the tilt
+  /// corrections): after rest it grows with the time in motion, from tauAcc up to this; 0 turns the
+  /// drift estimate off. Default 10.
   Scalar tauDrift = Scalar(10);
   /// [rad/s] rest: largest deviation of a gyro sample from the low-passed gyro, and largest low-passed
   /// gyro (so an offset above it is not learnt at rest). Default 2 °/s.
@@ -140,12 +149,16 @@ public:
     Vec3<Scalar> stage2 = Vec3<Scalar>::Zero();     ///< second stage, m/s²
     Vec3<Scalar> gravityI = Vec3<Scalar>::Zero();   ///< third stage: the gravity reference in I, m/s²
     Scalar refVariance = Scalar(0);                 ///< Kalman variance of the reference (units of q0·s)
+    Mat3<Scalar> rot1 = Mat3<Scalar>::Identity();   ///< body -> I rotation matrix, first low-pass stage
+    Mat3<Scalar> rot2 = Mat3<Scalar>::Identity();   ///< second stage
+    Mat3<Scalar> rot3 = Mat3<Scalar>::Identity();   ///< third stage: the drift estimate's regressor
     Vec3<Scalar> gyroBias = Vec3<Scalar>::Zero();   ///< rad/s, offset measured at rest
     Vec3<Scalar> motionDrift = Vec3<Scalar>::Zero();  ///< rad/s, extra offset seen in motion
     Vec3<Scalar> prevInc = Vec3<Scalar>::Zero();    ///< previous strapdown increment, rad
     Vec3<Scalar> restGyro = Vec3<Scalar>::Zero();   ///< low-passed gyro, rad/s
     Vec3<Scalar> restAcc = Vec3<Scalar>::Zero();    ///< low-passed accelerometer, m/s²
     Scalar restTime = Scalar(0);                    ///< [s] time both deviations stayed below threshold
+    Scalar motionTime = Scalar(0);                  ///< [s] time in motion (with a reference) since the last rest
     bool rest = false;
     bool initialised = false;
   };
@@ -162,7 +175,6 @@ public:
     rMotion_ = stageMotion * stageMotion / ts;
     rRest_ = stageRest * stageRest / ts;
     invRateRef_ = Scalar(1) / params_.rateRef;
-    kDrift_ = params_.tauDrift > Scalar(0) ? Scalar(1) / params_.tauDrift : Scalar(0);
     kRest_ = Scalar(1) - std::exp(-ts / params_.tauRest);
     kBiasRest_ = Scalar(1) - std::exp(-ts / params_.tauBiasRest);
   }
@@ -192,6 +204,11 @@ public:
     s.stage1 += k * (accI - s.stage1);
     s.stage2 += k * (s.stage1 - s.stage2);
     s.gravityI += k * (s.stage2 - s.gravityI);
+    // the same three stages applied to the body -> I rotation: the regressor of the drift estimate (4a)
+    const Mat3<Scalar> rotI = s.qI.toRotationMatrix();
+    s.rot1 += k * (rotI - s.rot1);
+    s.rot2 += k * (s.rot1 - s.rot2);
+    s.rot3 += k * (s.rot2 - s.rot3);
 
     // 3. tilt: turn q_E (about a horizontal axis) so that q_E * gravityI points up. (No reference at all,
     // e.g. free fall from the first sample on: gyro only.)
@@ -203,11 +220,19 @@ public:
       renormalise(s.qE);
 
       // 4a. motion drift: the correction, seen as a missing body-frame rotation, integrated (the PI loop's
-      // I part). corr = [w, v], v = half the (global, horizontal) rotation vector; mapped to the body frame.
-      if (kDrift_ > Scalar(0) && !s.rest) {
+      // I part). corr = [w, v], v = half the (global, horizontal) rotation vector; taken into I, then to the
+      // body frame with the low-passed rotation rot3: the reference saw the offset through that low-pass.
+      if (params_.tauDrift > Scalar(0) && !s.rest) {
         const Vec3<Scalar> missing =
-            Scalar(2) * (orientation().conjugate() * Vec3<Scalar>(corr.x(), corr.y(), Scalar(0)));
-        s.motionDrift -= kDrift_ * missing;
+            s.rot3.transpose() * (s.qE.conjugate() * Vec3<Scalar>(Scalar(2) * corr.x(), Scalar(2) * corr.y(), Scalar(0)));
+        // Integral time: the drift is released at rest, so at the start of motion it knows nothing and
+        // averages the corrections seen so far (1/t, the Kalman gain for a constant without a prior), up to a
+        // memory of tauDrift (the offset wanders). Never shorter than the reference's own time constant
+        // tauAcc: the loop compares the gyro with that reference, and a faster integral would underdamp it
+        // (damping ½·sqrt(T/tauAcc) >= ½).
+        if (s.motionTime < params_.tauDrift) s.motionTime += ts_;  // (capped: no float stall in long runs)
+        const Scalar integralTime = std::min(params_.tauDrift, std::max(params_.tauAcc, s.motionTime));
+        s.motionDrift -= missing / integralTime;
       }
     }
 
@@ -222,6 +247,7 @@ public:
     s.restTime = still ? s.restTime + ts_ : Scalar(0);
     s.rest = s.restTime >= params_.restMinTime;
     if (s.rest) {
+      s.motionTime = Scalar(0);
       s.gyroBias += kBiasRest_ * (s.restGyro - s.gyroBias);
       s.motionDrift *= Scalar(1) - kBiasRest_;
     }
@@ -245,6 +271,7 @@ private:
     const Scalar n = acc.norm();
     s.qI = n > Scalar(0) ? tiltToUp<Scalar>(acc / n) : Quat<Scalar>::Identity();
     s.stage1 = s.stage2 = s.gravityI = s.qI * acc;
+    s.rot1 = s.rot2 = s.rot3 = s.qI.toRotationMatrix();
     s.refVariance = Scalar(1e6) * ts_;  // no prior: the first samples set the reference
     s.restGyro = gyro;
     s.restAcc = acc;
@@ -253,7 +280,7 @@ private:
 
   Params params_;
   Scalar ts_;
-  Scalar rMotion_{}, rRest_{}, invRateRef_{}, kDrift_{}, kRest_{}, kBiasRest_{};
+  Scalar rMotion_{}, rRest_{}, invRateRef_{}, kRest_{}, kBiasRest_{};
   State state_;
 };
 
