@@ -17,7 +17,8 @@
 // Measured (deg):                      best    worst   -> bound
 //   imufilter (MATLAB defaults)        18.57   18.72   -> 18.72 + 0.15 = 18.87
 //     (float and double agree to 2e-4 deg; the spread is the start offset)
-//   robust                             0.515   0.706   -> 0.706 + 0.191 = 0.897
+//   robust                             0.496   0.650   -> 0.650 + 0.154 = 0.804
+//     (robust_eskf.hpp as of commit 6c45c3b)
 #include <imujoint/error_state_kalman.hpp>
 #include <imujoint/io/orient_csv.hpp>
 
@@ -32,7 +33,7 @@ namespace {
 
 const std::string kSlice = std::string(IMUJOINT_TEST_DATA_DIR) + "/broad_16_fast_translation_slice.csv";
 constexpr double kImufilterBound = 18.87;
-constexpr double kRobustBound = 0.897;
+constexpr double kRobustBound = 0.804;
 
 struct Trial {
   io::OrientInput in;
