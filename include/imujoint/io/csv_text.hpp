@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Text helpers shared by the MetaBase and reference CSV readers/writers
+/// Text helpers shared by the MetaBase, reference and orient CSV readers/writers
 /// (namespace io::csvtext, internal): locale-independent number formatting and
 /// parsing, field splitting, and the write-to-temporary-then-rename file output.
 #include <charconv>
@@ -111,7 +111,7 @@ inline bool parseInt(std::string_view s, std::int64_t& v) {
 /// The whole file as a string; throws imujoint::Error naming the file if it cannot be read.
 inline std::string readFile(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  IMUJOINT_CHECK(in.good(), path.string(), ": cannot open for reading");
+  IMUJOINT_CHECK(in.good(), path.string(), ": cannot open for reading; expected a readable file");
   std::ostringstream s;
   s << in.rdbuf();
   IMUJOINT_CHECK(!in.bad(), path.string(), ": read error");
@@ -125,7 +125,8 @@ inline void writeFileAtomically(const std::filesystem::path& path, const std::st
   tmp += ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    IMUJOINT_CHECK(out.good(), path.string(), ": cannot open ", tmp.string(), " for writing");
+    IMUJOINT_CHECK(out.good(), path.string(), ": cannot open for writing (through ", tmp.string(),
+                   "); expected a writable path");
     out.write(content.data(), static_cast<std::streamsize>(content.size()));
     out.close();
     if (!out) {

@@ -8,58 +8,36 @@
 ///  - output: `t_s,qw,qx,qy,qz,up_x,up_y,up_z`, one row per input row, written to
 ///    a temporary name and renamed at the end so a failure leaves no partial file.
 /// The generic readCsvColumns() reads any named numeric columns the same way.
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <fstream>
+#include <filesystem>
 #include <limits>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "imujoint/core/error.hpp"
 #include "imujoint/core/types.hpp"
+#include "imujoint/io/csv_text.hpp"
 
 namespace imujoint::io {
 
 namespace detail {
 
-inline std::string trimmed(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return {};
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
-inline std::vector<std::string> splitComma(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string::size_type start = 0;
-  while (true) {
-    const auto comma = line.find(',', start);
-    fields.push_back(trimmed(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return fields;
-}
-
-inline bool isComment(const std::string& line) {
-  const std::string t = trimmed(line);
-  return t.empty() || t[0] == '#';
+inline bool isComment(std::string_view line) {
+  const std::string_view t = csvtext::trim(line);
+  return t.empty() || t.front() == '#';
 }
 
 /// One field as a double: a number, nan/inf (any case), or empty (= NaN).
-inline bool parseField(const std::string& field, double& value) {
-  if (field.empty()) {
+inline bool parseField(std::string_view field, double& value) {
+  if (csvtext::trim(field).empty()) {
     value = std::numeric_limits<double>::quiet_NaN();
     return true;
   }
-  errno = 0;
-  char* end = nullptr;
-  value = std::strtod(field.c_str(), &end);
-  return end == field.c_str() + field.size() && end != field.c_str();
+  return csvtext::parseDouble(field, value);
 }
 
 }  // namespace detail
@@ -67,15 +45,14 @@ inline bool parseField(const std::string& field, double& value) {
 /// Reads the named columns of a CSV file into an N×k matrix (column j = names[j]).
 /// Errors name the file, the line and what was expected.
 inline Eigen::MatrixXd readCsvColumns(const std::string& path, const std::vector<std::string>& names) {
-  std::ifstream in(path);
-  IMUJOINT_CHECK(in.good(), path, ": cannot open for reading; expected a readable CSV file");
-  std::string line;
-  std::size_t lineNo = 0;
-  std::vector<std::string> header;
-  while (std::getline(in, line)) {
-    ++lineNo;
+  const std::string text = csvtext::readFile(path);
+  csvtext::LineReader lines(text);
+  std::string_view line;
+  std::vector<std::string_view> header;
+  while (lines.next(line)) {
     if (detail::isComment(line)) continue;
-    header = detail::splitComma(line);
+    csvtext::splitFields(line, header);
+    for (auto& h : header) h = csvtext::trim(h);
     break;
   }
   std::string expected;
@@ -85,22 +62,22 @@ inline Eigen::MatrixXd readCsvColumns(const std::string& path, const std::vector
   for (std::size_t j = 0; j < names.size(); ++j) {
     std::size_t k = 0;
     while (k < header.size() && header[k] != names[j]) ++k;
-    IMUJOINT_CHECK(k < header.size(), path, ":", lineNo, ": header has no column '", names[j],
+    IMUJOINT_CHECK(k < header.size(), path, ":", lines.number(), ": header has no column '", names[j],
                    "'; expected a header naming ", expected, " (any order)");
     index[j] = k;
   }
   std::vector<double> values;
+  std::vector<std::string_view> fields;
   std::size_t rows = 0;
-  while (std::getline(in, line)) {
-    ++lineNo;
+  while (lines.next(line)) {
     if (detail::isComment(line)) continue;
-    const std::vector<std::string> fields = detail::splitComma(line);
-    IMUJOINT_CHECK(fields.size() == header.size(), path, ":", lineNo, ": ", fields.size(), " fields, expected ",
-                   header.size(), " as in the header");
+    csvtext::splitFields(line, fields);
+    IMUJOINT_CHECK(fields.size() == header.size(), path, ":", lines.number(), ": ", fields.size(),
+                   " fields, expected ", header.size(), " as in the header");
     for (std::size_t j = 0; j < names.size(); ++j) {
       double v = 0;
-      IMUJOINT_CHECK(detail::parseField(fields[index[j]], v), path, ":", lineNo, ": column '", names[j],
-                     "' = '", fields[index[j]], "'; expected a number (or nan)");
+      IMUJOINT_CHECK(detail::parseField(fields[index[j]], v), path, ":", lines.number(), ": column '", names[j],
+                     "' = '", csvtext::trim(fields[index[j]]), "'; expected a number (or nan)");
       values.push_back(v);
     }
     ++rows;
@@ -140,22 +117,16 @@ void writeOrientCsv(const std::string& path, const Eigen::MatrixBase<DT>& time, 
                  " columns and up ", up.cols(), "; expected 4 and 3");
   IMUJOINT_CHECK(quats.rows() == time.size() && up.rows() == time.size(), "writeOrientCsv: ", time.size(),
                  " times, ", quats.rows(), " quaternions, ", up.rows(), " up rows; expected the same number");
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "w");
-  IMUJOINT_CHECK(f != nullptr, tmp, ": cannot open for writing; expected a writable path");
-  bool ok = std::fputs("t_s,qw,qx,qy,qz,up_x,up_y,up_z\n", f) >= 0;
-  for (Eigen::Index i = 0; ok && i < time.size(); ++i) {
-    ok = std::fprintf(f, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", double(time(i)), double(quats(i, 0)),
-                      double(quats(i, 1)), double(quats(i, 2)), double(quats(i, 3)), double(up(i, 0)),
-                      double(up(i, 1)), double(up(i, 2))) > 0;
+  std::string out = "t_s,qw,qx,qy,qz,up_x,up_y,up_z\n";
+  char row[256];
+  for (Eigen::Index i = 0; i < time.size(); ++i) {
+    const int n = std::snprintf(row, sizeof row, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", double(time(i)),
+                                double(quats(i, 0)), double(quats(i, 1)), double(quats(i, 2)), double(quats(i, 3)),
+                                double(up(i, 0)), double(up(i, 1)), double(up(i, 2)));
+    IMUJOINT_ASSERT(n > 0 && n < int(sizeof row));
+    out.append(row, static_cast<std::size_t>(n));
   }
-  ok = (std::fclose(f) == 0) && ok;
-  if (!ok) std::remove(tmp.c_str());
-  IMUJOINT_CHECK(ok, tmp, ": write failed; expected a writable path with free space");
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    IMUJOINT_CHECK(false, path, ": cannot rename ", tmp, " to it; expected a writable destination");
-  }
+  csvtext::writeFileAtomically(path, out);
 }
 
 }  // namespace imujoint::io
