@@ -248,3 +248,21 @@ TEST_CASE("StableWindowParams are validated") {
   r.accRestNorm = 0;
   CHECK_THROWS_WITH_AS(detectMotionStart(g, g, r), doctest::Contains("accRestNorm"), Error);
 }
+
+TEST_CASE("windowMean and windowVariance name a non-finite sample inside the window") {
+  Samples3<double> s = Samples3<double>::Ones(10, 3);
+  s(6, 2) = std::nan("");
+  CHECK_THROWS_WITH_AS(windowMean(s, 4, 4), doctest::Contains("windowMean: samples: non-finite value nan at sample 6, column 2"),
+                       Error);
+  CHECK_THROWS_WITH_AS(windowVariance(s, 4, 4),
+                       doctest::Contains("windowVariance: samples: non-finite value nan at sample 6, column 2"), Error);
+  // Outside the window a non-finite sample does not matter.
+  CHECK(windowMean(s, 0, 5) == Vec3<double>::Ones());
+}
+
+TEST_CASE("windowMean rejects a window that does not fit") {
+  const Samples3<double> s = Samples3<double>::Ones(10, 3);
+  CHECK_THROWS_WITH_AS(windowMean(s, 8, 3), doctest::Contains("windowMean: window [8, 11) does not fit in 10 samples"),
+                       Error);
+  CHECK_THROWS_WITH_AS(windowVariance(s, 0, 0), doctest::Contains("window length 0, expected >= 1"), Error);
+}

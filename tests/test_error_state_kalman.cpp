@@ -489,3 +489,13 @@ TEST_CASE("imufilter mode equals the dense equations of eskf.md, sample by sampl
     }
   }
 }
+
+TEST_CASE_TEMPLATE("before the first sample both modes report the identity and up = +z", S, float, double) {
+  for (EskfMode mode : {EskfMode::Imufilter, EskfMode::Robust}) {
+    ErrorStateKalmanParams<S> p;
+    p.mode = mode;
+    const ErrorStateKalman<S> f(p, S(0.01));
+    CHECK(f.orientation().coeffs() == Quat<S>::Identity().coeffs());
+    CHECK(f.up() == Vec3<S>::UnitZ());
+  }
+}

@@ -263,3 +263,23 @@ TEST_CASE("reference.csv writer refuses times that do not increase and leaves no
   CHECK_THROWS_WITH_AS(io::writeReferenceCsv(p, t), doctest::Contains("at frame 1"), imujoint::Error);
   CHECK_FALSE(fs::exists(p));
 }
+
+TEST_CASE("MetaBase reader error: a header without data rows") {
+  const fs::path p = writeText("header_only.csv", kAccHeader);
+  CHECK_THROWS_WITH_AS(io::readMetabaseCsv(p), doctest::Contains("header_only.csv: no data rows after the header"),
+                       imujoint::Error);
+}
+
+TEST_CASE("MetaBase reader error: y or z column with another unit than x") {
+  const fs::path p =
+      writeText("mixed_units.csv", "epoc (ms),timestamp (+0200),elapsed (s),x-axis (g),y-axis (deg/s),z-axis (g)\n");
+  CHECK_THROWS_WITH_AS(io::readMetabaseCsv(p),
+                       doctest::Contains("mixed_units.csv line 1: column 5 'y-axis (deg/s)', expected 'y-axis (g)'"),
+                       imujoint::Error);
+}
+
+TEST_CASE("reference.csv reader error: a header without data rows") {
+  const fs::path p = writeText("ref_header_only.csv", io::referenceHeader() + "\n");
+  CHECK_THROWS_WITH_AS(io::readReferenceCsv(p), doctest::Contains("ref_header_only.csv: no data rows after the header"),
+                       imujoint::Error);
+}

@@ -10,43 +10,10 @@
 #include <Eigen/Core>
 
 #include "imujoint/core/checks.hpp"
+#include "imujoint/core/window_statistics.hpp"
 #include "imujoint/core/types.hpp"
 
 namespace imujoint {
-
-namespace detail {
-template <class Derived>
-inline void checkWindow(const Eigen::MatrixBase<Derived>& samples, Eigen::Index start, Eigen::Index length,
-                        const char* name) {
-  IMUJOINT_CHECK(length >= 1, name, ": window length ", length, ", expected >= 1");
-  IMUJOINT_CHECK(start >= 0 && start + length <= samples.rows(), name, ": window [", start, ", ",
-                 start + length, ") does not fit in ", samples.rows(), " samples; expected 0 <= start and start + length <= samples");
-}
-}  // namespace detail
-
-/// Per-axis mean over rows [start, start+length) of an N×3 series: the gyro
-/// offset over Nc, or g[0] over Ns (paper §2.1-2.2).
-template <class Derived>
-Vec3<typename Derived::Scalar> windowMean(const Eigen::MatrixBase<Derived>& samples, Eigen::Index start,
-                                          Eigen::Index length) {
-  detail::checkCols(samples, 3, "windowMean: samples");
-  detail::checkWindow(samples, start, length, "windowMean");
-  return samples.middleRows(start, length).colwise().mean().transpose();
-}
-
-/// Per-axis variance over rows [start, start+length), normalised by N-1 as
-/// MATLAB's var (the paper's noise parameters come from it); 0 for one sample.
-template <class Derived>
-Vec3<typename Derived::Scalar> windowVariance(const Eigen::MatrixBase<Derived>& samples, Eigen::Index start,
-                                              Eigen::Index length) {
-  using Scalar = typename Derived::Scalar;
-  detail::checkCols(samples, 3, "windowVariance: samples");
-  detail::checkWindow(samples, start, length, "windowVariance");
-  if (length < 2) return Vec3<Scalar>::Zero();
-  const auto window = samples.middleRows(start, length);
-  const Eigen::Matrix<Scalar, 1, 3> mean = window.colwise().mean();
-  return ((window.rowwise() - mean).array().square().colwise().sum() / Scalar(length - 1)).transpose();
-}
 
 // ---------------------------------------------------------------------------
 // Windows and their search (paper §3.4).
@@ -93,16 +60,6 @@ inline Eigen::Index checkRange(const Eigen::MatrixBase<Derived>& samples, Eigen:
   IMUJOINT_CHECK(begin >= 0 && begin < e && e <= samples.rows(), name, ": search range [", begin, ", ", e,
                  ") is invalid for ", samples.rows(), " samples; expected 0 <= begin < end <= samples");
   return e;
-}
-
-/// Every entry of rows [begin, end) finite; names the absolute sample index.
-template <class Derived>
-inline void checkFiniteRows(const Eigen::MatrixBase<Derived>& m, Eigen::Index begin, Eigen::Index end,
-                            const char* name) {
-  for (Eigen::Index r = begin; r < end; ++r)
-    for (Eigen::Index c = 0; c < m.cols(); ++c)
-      IMUJOINT_CHECK(std::isfinite(m(r, c)), name, ": non-finite value ", m(r, c), " at sample ", r, ", column ", c,
-                     "; expected finite numbers");
 }
 
 /// Kahan-compensated running sum: the prefix sums below stay accurate to one

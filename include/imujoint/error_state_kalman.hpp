@@ -39,7 +39,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
-#include "imujoint/calibration.hpp"
+#include "imujoint/core/window_statistics.hpp"
 #include "imujoint/core/checks.hpp"
 #include "imujoint/core/error.hpp"
 #include "imujoint/core/robust_eskf.hpp"
@@ -266,7 +266,8 @@ public:
   /// Unit "up" axis (global z) in the body frame.
   Vec3<Scalar> up() const {
     if (params_.mode == Mode::Robust) return robust_.up();
-    return -downBody(imu_.orientationNed);
+    // Before the first sample the orientation is the identity, whose up is +z.
+    return imu_.initialised ? Vec3<Scalar>(-downBody(imu_.orientationNed)) : Vec3<Scalar>::UnitZ();
   }
   /// Gyroscope-offset estimate, rad/s, body frame (subtracted from the gyro).
   Vec3<Scalar> gyroOffset() const {

@@ -103,13 +103,8 @@ public:
   template <class Derived>
   void initialiseFromWindow(const Eigen::MatrixBase<Derived>& acc, Eigen::Index start, Eigen::Index length) {
     detail::checkCols(acc, 3, "GravityTracker: accelerometer samples");
-    IMUJOINT_CHECK(length >= 1 && start >= 0 && start + length <= acc.rows(), "GravityTracker: window [", start,
-                   ", ", start + length, ") does not fit in ", acc.rows(),
-                   " accelerometer samples; expected 0 <= start, length >= 1, start + length <= samples");
-    for (Eigen::Index r = start; r < start + length; ++r)
-      for (Eigen::Index c = 0; c < 3; ++c)
-        IMUJOINT_CHECK(std::isfinite(acc(r, c)), "GravityTracker: accelerometer samples: non-finite value ", acc(r, c),
-                       " at sample ", r, ", column ", c, "; expected finite numbers in the start window");
+    detail::checkWindow(acc, start, length, "GravityTracker: start");
+    detail::checkFiniteRows(acc, start, start + length, "GravityTracker: accelerometer samples");
     reset(Vec3<Scalar>(acc.middleRows(start, length).template cast<Scalar>().colwise().mean().transpose()));
   }
 

@@ -46,4 +46,23 @@ inline void checkIncreasing(const Eigen::MatrixBase<Derived>& t, const char* nam
                    t(i - 1), " then ", t(i), "); expected strictly increasing times");
 }
 
+/// Rows [start, start + length) lie inside the series and length >= 1.
+template <class Derived>
+inline void checkWindow(const Eigen::MatrixBase<Derived>& samples, Eigen::Index start, Eigen::Index length,
+                        const char* name) {
+  IMUJOINT_CHECK(length >= 1, name, ": window length ", length, ", expected >= 1");
+  IMUJOINT_CHECK(start >= 0 && start + length <= samples.rows(), name, ": window [", start, ", ",
+                 start + length, ") does not fit in ", samples.rows(), " samples; expected 0 <= start and start + length <= samples");
+}
+
+/// Every entry of rows [begin, end) finite; names the absolute sample index.
+template <class Derived>
+inline void checkFiniteRows(const Eigen::MatrixBase<Derived>& m, Eigen::Index begin, Eigen::Index end,
+                            const char* name) {
+  for (Eigen::Index r = begin; r < end; ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c)
+      IMUJOINT_CHECK(std::isfinite(m(r, c)), name, ": non-finite value ", m(r, c), " at sample ", r, ", column ", c,
+                     "; expected finite numbers");
+}
+
 }  // namespace imujoint::detail

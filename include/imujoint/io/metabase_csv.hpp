@@ -13,7 +13,6 @@
 /// as the paper's authors did); epochs going backwards are an error. Reader errors name
 /// the file and the line: "thigh_acc.csv line 17: expected 6 comma-separated fields, got 5".
 #include <cstdint>
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -159,11 +158,18 @@ inline MetabaseStream readMetabaseCsv(const std::filesystem::path& path) {
   } else {
     detail::fail(name, " line 1: fourth column '", std::string(f3), "', expected 'x-axis (g)' or 'x-axis (deg/s)'");
   }
+  // The y and z columns must carry the same unit as x.
+  const std::string unit = s.quantity == MetabaseQuantity::Acceleration ? "(g)" : "(deg/s)";
+  for (std::size_t i = 4; i < 6; ++i) {
+    const std::string expectedColumn = std::string(i == 4 ? "y" : "z") + "-axis " + unit;
+    IMUJOINT_CHECK(csvtext::trim(f[i]) == expectedColumn, name, " line 1: column ", i + 1, " '",
+                   std::string(csvtext::trim(f[i])), "', expected '", expectedColumn, "'");
+  }
   // "timestamp (+0200)": the offset is informative only (epoc is UTC); keep it when present.
-  if (f1.size() == 17 && f1.substr(0, 11) == "timestamp (" && (f1[11] == '+' || f1[11] == '-')) {
-    const int h = std::atoi(std::string(f1.substr(12, 2)).c_str());
-    const int m = std::atoi(std::string(f1.substr(14, 2)).c_str());
-    s.utcOffsetMinutes = (f1[11] == '-' ? -1 : 1) * (60 * h + m);
+  std::int64_t hours = 0, minutes = 0;
+  if (f1.size() == 17 && f1.substr(0, 11) == "timestamp (" && (f1[11] == '+' || f1[11] == '-') &&
+      csvtext::parseInt(f1.substr(12, 2), hours) && csvtext::parseInt(f1.substr(14, 2), minutes)) {
+    s.utcOffsetMinutes = static_cast<int>((f1[11] == '-' ? -1 : 1) * (60 * hours + minutes));
   }
   std::vector<double> values;
   values.reserve(text.size() / 20);
@@ -188,6 +194,7 @@ inline MetabaseStream readMetabaseCsv(const std::filesystem::path& path) {
       values.push_back(v);
     }
   }
+  IMUJOINT_CHECK(!s.epochMs.empty(), name, ": no data rows after the header; expected at least one sample");
   s.values = Eigen::Map<const Samples3<double>>(values.data(), static_cast<Eigen::Index>(s.epochMs.size()), 3);
   return s;
 }

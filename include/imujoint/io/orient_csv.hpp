@@ -101,6 +101,10 @@ inline OrientInput readOrientCsv(const std::string& path) {
   const Eigen::MatrixXd m =
       readCsvColumns(path, {"t_s", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z"});
   IMUJOINT_CHECK(m.rows() >= 1, path, ": no data rows; expected at least one sample after the header");
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    IMUJOINT_CHECK(std::isfinite(m(i, 0)) && (i == 0 || m(i, 0) > m(i - 1, 0)), path, ": data row ", i + 1,
+                   ": t_s = ", m(i, 0), i > 0 ? " after " : "", i > 0 ? std::to_string(m(i - 1, 0)) : std::string(),
+                   "; expected finite, strictly increasing times");
   OrientInput in;
   in.time = m.col(0);
   in.gyro = m.middleCols(1, 3);

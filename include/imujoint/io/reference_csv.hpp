@@ -119,6 +119,7 @@ inline ReferenceTable readReferenceCsv(const std::filesystem::path& path) {
     t.shank.push_back(sh);
     for (std::size_t i = 19; i < 22; ++i) pedal.push_back(value(f[i], no, i));
   }
+  IMUJOINT_CHECK(!t.time.empty(), name, ": no data rows after the header; expected at least one frame");
   t.pedal = Eigen::Map<const Samples3<double>>(pedal.data(), static_cast<Eigen::Index>(t.time.size()), 3);
   return t;
 }
