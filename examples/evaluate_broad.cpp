@@ -19,7 +19,7 @@
 #include <imujoint/calibration.hpp>
 #include <imujoint/error_state_kalman.hpp>
 #include <imujoint/io/orient_csv.hpp>
-#include <imujoint/sora_rotation.hpp>
+#include "sora_orientation.hpp"
 
 namespace {
 
@@ -29,13 +29,6 @@ using namespace imujoint;
 // machine (shared/data/broad/README.md), keyed by the trial number.
 const std::map<std::string, double> kVqf = {{"02", 0.43}, {"07", 1.02}, {"11", 0.42}, {"16", 0.54}, {"25", 0.38}};
 constexpr double kVqfMean = 0.56;
-
-double rateFromTime(const Series<double>& t) {
-  std::vector<double> d;
-  for (Eigen::Index i = 1; i < t.size(); ++i) d.push_back(t(i) - t(i - 1));
-  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
-  return 1.0 / d[d.size() / 2];
-}
 
 // Up axis in the body frame for each sample, per method.
 Samples3<double> runEskf(EskfMode mode, const io::OrientInput& in, double ts) {
@@ -63,18 +56,6 @@ Samples3<double> runImufilterPaper(const io::OrientInput& in, const Eigen::Matri
       gyro.topRows(still), in.acc.topRows(still), in.acc.middleRows(first, last - first + 1));
   ErrorStateKalmand f(p, ts);
   return f.batch(gyro, in.acc).up;
-}
-
-// Pure gyro integration with SORA (eqs. 5-7) from the first accelerometer tilt.
-Samples3<double> runSora(const io::OrientInput& in, double ts) {
-  Samples3<double> up(in.gyro.rows(), 3);
-  Quat<double> q = Quat<double>::FromTwoVectors(in.acc.row(0).transpose(), Eigen::Vector3d::UnitZ());
-  for (Eigen::Index i = 0; i < in.gyro.rows(); ++i) {
-    if (i > 0 && in.gyro.row(i).allFinite())
-      q = (q * SoraRotation<double>(in.gyro.row(i).transpose(), ts).quaternion()).normalized();
-    up.row(i) = (q.conjugate() * Eigen::Vector3d::UnitZ()).transpose();
-  }
-  return up;
 }
 
 double inclinationRmse(const Samples3<double>& up, const Eigen::MatrixXd& truth) {
@@ -115,11 +96,11 @@ int main(int argc, char** argv) {
       const io::OrientInput in = io::readOrientCsv(file.string());
       const Eigen::MatrixXd truth =
           io::readCsvColumns(file.string(), {"opt_qw", "opt_qx", "opt_qy", "opt_qz", "movement"});
-      const double ts = 1.0 / rateFromTime(in.time);
+      const double ts = 1.0 / io::medianSampleRate(in.time, file.string());
       const double r[4] = {inclinationRmse(runEskf(EskfMode::Imufilter, in, ts), truth),
                            inclinationRmse(runImufilterPaper(in, truth, ts), truth),
                            inclinationRmse(runEskf(EskfMode::Robust, in, ts), truth),
-                           inclinationRmse(runSora(in, ts), truth)};
+                           inclinationRmse(examples::soraOrientation(in.gyro, in.acc, ts).up, truth)};
       const std::string stem = file.stem().string();
       const auto v = kVqf.find(stem.substr(0, 2));
       char vqf[32] = "–";

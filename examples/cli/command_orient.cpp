@@ -9,8 +9,8 @@
 
 #include <imujoint/error_state_kalman.hpp>
 #include <imujoint/io/orient_csv.hpp>
-#include <imujoint/sora_rotation.hpp>
 
+#include "../sora_orientation.hpp"
 #include "commands.hpp"
 
 namespace imujoint::cli {
@@ -23,22 +23,6 @@ struct OrientOptions {
   double rate = 0;
   bool rateGiven = false;  // otherwise from the median of diff(t_s)
 };
-
-double rateFromTime(const Series<double>& t, const std::string& path) {
-  IMUJOINT_CHECK(t.size() >= 2, path, ": ", t.size(), " sample(s); expected at least 2 to derive the rate from t_s "
-                 "(or give --rate)");
-  std::vector<double> d;
-  d.reserve(static_cast<std::size_t>(t.size() - 1));
-  for (Eigen::Index i = 1; i < t.size(); ++i)
-    if (std::isfinite(t(i)) && std::isfinite(t(i - 1))) d.push_back(t(i) - t(i - 1));
-  IMUJOINT_CHECK(!d.empty(), path, ": t_s has no two consecutive finite times; expected timestamps (or give --rate)");
-  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
-  const double dt = d[d.size() / 2];
-  IMUJOINT_CHECK(std::isfinite(dt) && dt > 0, path, ": median time step of t_s = ", dt,
-                 " s; expected increasing times (or give --rate)");
-  return 1.0 / dt;
-}
-
 
 }  // namespace
 
@@ -57,32 +41,16 @@ void addOrientCommand(CLI::App& app) {
     o.rateGiven = rateOption->count() > 0;
     const io::OrientInput in = io::readOrientCsv(o.input);
     double rate = o.rate;
-    if (!o.rateGiven) rate = rateFromTime(in.time, o.input);
+    if (!o.rateGiven) rate = io::medianSampleRate(in.time, o.input);
     IMUJOINT_CHECK(std::isfinite(rate) && rate > 0, "--rate = ", rate, " Hz; expected a finite rate > 0");
     const double ts = 1.0 / rate;
     const Eigen::Index n = in.gyro.rows();
     ErrorStateKalmand::Quaternions quats(n, 4);
     Samples3<double> up(n, 3);
     if (o.method == "sora") {  // pure gyro integration (SORA, eqs. 5-7) from the first accelerometer tilt
-      Quat<double> q = Quat<double>::Identity();
-      bool started = false;
-      const double nan = std::nan("");
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const Eigen::Vector3d g = in.gyro.row(i).transpose(), a = in.acc.row(i).transpose();
-        if (!started && a.allFinite() && a.squaredNorm() > 0) {
-          q = Quat<double>::FromTwoVectors(a, Eigen::Vector3d::UnitZ());
-          started = true;
-        } else if (started && g.allFinite()) {
-          q = (q * SoraRotation<double>(g, ts).quaternion()).normalized();
-        }
-        if (started) {
-          quats.row(i) << q.w(), q.x(), q.y(), q.z();
-          up.row(i) = (q.conjugate() * Eigen::Vector3d::UnitZ()).transpose();
-        } else {
-          quats.row(i).setConstant(nan);
-          up.row(i).setConstant(nan);
-        }
-      }
+      auto out = examples::soraOrientation(in.gyro, in.acc, ts);
+      quats = std::move(out.quaternions);
+      up = std::move(out.up);
     } else {
       ErrorStateKalmand::Params p;
       p.mode = o.method == "imufilter" ? EskfMode::Imufilter : EskfMode::Robust;
