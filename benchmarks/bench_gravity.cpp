@@ -1,10 +1,11 @@
 // Per-sample cost of the gravity step (eq. 4): the SORA matrix form (eq. 7)
 // against the SORA quaternion form, float and double, over a pre-generated
-// random gyro series. For reference, the same step written naively with the
-// core kernels (detail::expMatrix / detail::expQuaternion, two sin calls in the
-// matrix case) shows what the fused kernel of GravityTracker saves.
+// random gyro series. For reference, the same step composed by hand from the
+// public SoraRotation (which checks ω and Ts on every call) shows what the
+// tracker's check-once design saves.
 //
-//   build-a/benchmarks/bench_gravity --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//   cmake --build build --target bench_gravity
+//   build/benchmarks/bench_gravity --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //
 // items_per_second = samples per second; ns_per_sample = the per-sample time.
 #include <random>

@@ -1,12 +1,14 @@
 #pragma once
 /// \file
-/// Umbrella header: every public part of imujoint (core, parts, io, sim).
+/// Umbrella header: the core and every part. The file readers/writers and the
+/// session simulator have their own umbrellas, imujoint/io.hpp and imujoint/sim.hpp.
+#include "imujoint/core/angles.hpp"
 #include "imujoint/core/error.hpp"
 #include "imujoint/core/types.hpp"
+#include "imujoint/core/window_statistics.hpp"
 #include "imujoint/calibration.hpp"
-#include "imujoint/sora_rotation.hpp"
+#include "imujoint/detrend.hpp"
 #include "imujoint/error_state_kalman.hpp"
 #include "imujoint/gravity_tracker.hpp"
-#include "imujoint/detrend.hpp"
 #include "imujoint/joint_angle.hpp"
-#include "imujoint/core/angles.hpp"
+#include "imujoint/sora_rotation.hpp"
