@@ -75,7 +75,10 @@ TEST_CASE("orient CSV: writer writes the documented header, one row per sample, 
   Eigen::Matrix<double, 2, 3> up;
   up << 0, 0, 1, 0, 1, 0;
   io::writeOrientCsv(f.path, t, q, up);
-  CHECK(!std::filesystem::exists(f.path + ".tmp"));
+  // No temporary sibling ("out.csv.tmp-…") is left behind.
+  const std::filesystem::path written(f.path);
+  for (const auto& e : std::filesystem::directory_iterator(written.parent_path()))
+    CHECK(e.path().filename().string().rfind(written.filename().string() + ".tmp", 0) == std::string::npos);
   const Eigen::MatrixXd back = io::readCsvColumns(f.path, {"t_s", "qw", "qx", "qy", "qz", "up_x", "up_y", "up_z"});
   REQUIRE(back.rows() == 2);
   CHECK(back(1, 0) == 0.5);

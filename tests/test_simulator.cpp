@@ -612,3 +612,28 @@ TEST_CASE("bad parameters: misalignment range reversed") {
   p.optical.misalignmentMaxDeg = 1.0;
   CHECK_THROWS_WITH_AS(sim::simulate(p, 1), doctest::Contains("misalignmentMinDeg"), imujoint::Error);
 }
+
+TEST_CASE("writeSession into an impossible place throws and leaves nothing behind") {
+  const fs::path base = scratchDir("blocked");
+  fs::create_directories(base);
+  const fs::path file = base / "a_file";
+  std::ofstream(file) << "not a directory";
+  const fs::path dir = file / "session";  // below a regular file: cannot be created
+  CHECK_THROWS_AS(sim::writeSession(sim::simulate(shortSession(0.1, 5.0), 3), dir), imujoint::Error);
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(base)) names.push_back(e.path().filename().string());
+  CHECK(names == std::vector<std::string>{"a_file"});  // no staging directory, no partial session
+}
+
+TEST_CASE("writeSession into an existing directory keeps other files and replaces its own") {
+  const fs::path dir = scratchDir("existing");
+  fs::create_directories(dir);
+  std::ofstream(dir / "notes.txt") << "mine";
+  std::ofstream(dir / "truth.json") << "stale";
+  sim::writeSession(sim::simulate(shortSession(0.1, 5.0), 4), dir);
+  CHECK(slurp(dir / "notes.txt") == "mine");
+  CHECK(slurp(dir / "truth.json").find("imujoint-sim-truth-1") != std::string::npos);
+  CHECK(fs::exists(dir / "alignment" / "reference.csv"));
+  for (const auto& e : fs::directory_iterator(dir.parent_path()))
+    CHECK(e.path().filename().string().find(".partial-") == std::string::npos);
+}

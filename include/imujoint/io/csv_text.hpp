@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <random>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -122,7 +123,10 @@ inline std::string readFile(const std::filesystem::path& path) {
 /// rename, so a failure never leaves a partial file under the final name.
 inline void writeFileAtomically(const std::filesystem::path& path, const std::string& content) {
   std::filesystem::path tmp = path;
-  tmp += ".tmp";
+  // A name of our own beside the target (same file system, so the rename is
+  // atomic), unique so that two writers never share it and a user's own
+  // "name.tmp" is never overwritten.
+  tmp += ".tmp-" + std::to_string(std::random_device{}());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     IMUJOINT_CHECK(out.good(), path.string(), ": cannot open for writing (through ", tmp.string(),

@@ -10,6 +10,7 @@
 /// The only sim header that uses io/ (the simulator itself depends on core only).
 /// Every file goes through a temporary name and a rename; JSON is written by hand.
 #include <filesystem>
+#include <random>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -257,13 +258,47 @@ inline std::string truthCsv(const Session& s) {
 }
 
 /// Writes the whole session directory (creating it and alignment/ when needed).
+/// Everything is first written into a sibling staging directory and moved into
+/// `dir` only once all files exist, so a failure (full disk, bad path) leaves no
+/// half-written session behind: `dir` is either untouched or complete.
 inline void writeSession(const Session& s, const std::filesystem::path& dir) {
-  const int offset = s.params.clock.utcOffsetMinutes;
-  writerdetail::writeRecording(s.trial, dir, offset, s.params.optical.enabled);
-  if (s.params.protocol.alignment)
-    writerdetail::writeRecording(s.alignment, dir / "alignment", offset, s.params.optical.enabled);
-  io::csvtext::writeFileAtomically(dir / "truth.json", truthJson(s));
-  io::csvtext::writeFileAtomically(dir / "truth.csv", truthCsv(s));
+  namespace fs = std::filesystem;
+  const fs::path target = dir.has_filename() ? dir : dir.parent_path();  // "out/" -> "out"
+  fs::path staging = target;
+  staging += ".partial-" + std::to_string(std::random_device{}());
+  const auto writeAll = [&](const fs::path& into) {
+    const int offset = s.params.clock.utcOffsetMinutes;
+    writerdetail::writeRecording(s.trial, into, offset, s.params.optical.enabled);
+    if (s.params.protocol.alignment)
+      writerdetail::writeRecording(s.alignment, into / "alignment", offset, s.params.optical.enabled);
+    io::csvtext::writeFileAtomically(into / "truth.json", truthJson(s));
+    io::csvtext::writeFileAtomically(into / "truth.csv", truthCsv(s));
+  };
+  std::error_code ec;
+  if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
+  IMUJOINT_CHECK(!ec && (!target.has_parent_path() || fs::is_directory(target.parent_path())), target.string(),
+                 ": cannot create the session directory (", ec ? ec.message() : std::string("parent is not a directory"),
+                 "); expected a writable path");
+  try {
+    writeAll(staging);
+    if (!fs::exists(target)) {
+      fs::rename(staging, target);
+      return;
+    }
+    IMUJOINT_CHECK(fs::is_directory(target), target.string(), " exists and is not a directory; expected a directory "
+                   "(or a new path) for the session");
+    // An existing directory keeps its other files; ours replace their namesakes.
+    for (const char* sub : {"", "alignment"}) {
+      if (!fs::is_directory(staging / sub)) continue;
+      fs::create_directories(target / sub);
+      for (const auto& entry : fs::directory_iterator(staging / sub))
+        if (entry.is_regular_file()) fs::rename(entry.path(), target / sub / entry.path().filename());
+    }
+    fs::remove_all(staging, ec);
+  } catch (...) {
+    fs::remove_all(staging, ec);
+    throw;
+  }
 }
 
 }  // namespace imujoint::sim
