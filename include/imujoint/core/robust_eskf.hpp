@@ -46,6 +46,7 @@
 #include <cmath>
 
 #include "imujoint/core/checks.hpp"
+#include "imujoint/core/rotation.hpp"
 #include "imujoint/core/types.hpp"
 
 namespace imujoint::detail {
@@ -60,25 +61,6 @@ inline Quat<Scalar> tiltToUp(const Vec3<Scalar>& u) {
   const Scalar w = std::sqrt(c);
   const Scalar h = Scalar(0.5) / w;
   return Quat<Scalar>(w, u.y() * h, -u.x() * h, Scalar(0));
-}
-
-/// Unit quaternion of a rotation vector, exp(rv) = [cos(φ/2), sin(φ/2)/φ · rv]: a Taylor series for the
-/// small per-sample angles of the hot path (|φ/2| < 0.1: the first omitted terms are below 3e-17), the
-/// library functions otherwise.
-template <class Scalar>
-inline Quat<Scalar> expSmall(const Vec3<Scalar>& rv) {
-  const Scalar h2 = rv.squaredNorm() / Scalar(4);  // (φ/2)²
-  Scalar c, s;                                      // cos(φ/2), sin(φ/2)/(φ/2)
-  if (h2 < Scalar(0.01)) {
-    c = Scalar(1) - h2 / Scalar(2) * (Scalar(1) - h2 / Scalar(12) * (Scalar(1) - h2 / Scalar(30) * (Scalar(1) - h2 / Scalar(56))));
-    s = Scalar(1) - h2 / Scalar(6) * (Scalar(1) - h2 / Scalar(20) * (Scalar(1) - h2 / Scalar(42) * (Scalar(1) - h2 / Scalar(72))));
-  } else {
-    const Scalar h = std::sqrt(h2);
-    c = std::cos(h);
-    s = std::sin(h) / h;
-  }
-  const Vec3<Scalar> v = (s / Scalar(2)) * rv;
-  return Quat<Scalar>(c, v.x(), v.y(), v.z());
 }
 
 /// Brings a quaternion that is unit up to rounding back to unit length without a square root
@@ -192,7 +174,7 @@ public:
     // the rate linear between samples; no constant to tune). It matters at low rates and fast turns.
     const Vec3<Scalar> rate = gyro - s.gyroBias - s.motionDrift;
     const Vec3<Scalar> inc = rate * ts_;
-    s.qI = s.qI * expSmall<Scalar>(inc + s.prevInc.cross(inc) / Scalar(12));
+    s.qI = s.qI * expQuaternion<Scalar>(inc + s.prevInc.cross(inc) / Scalar(12));
     s.prevInc = inc;
     renormalise(s.qI);
 

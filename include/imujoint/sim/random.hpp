@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <random>
 
+#include "imujoint/core/angles.hpp"
 #include "imujoint/core/rotation.hpp"
 #include "imujoint/core/types.hpp"
 
@@ -85,13 +86,9 @@ private:
   double spare_ = 0.0;
 };
 
-/// Rotation angle (rad, in [0, π]) of a rotation matrix, from both its trace and its
-/// skew part so that it is accurate near 0 and near π (unlike acos of the trace alone).
-inline double rotationAngle(const Mat3<double>& r) {
-  const double c = 0.5 * (r.trace() - 1.0);
-  const Vec3<double> v(r(2, 1) - r(1, 2), r(0, 2) - r(2, 0), r(1, 0) - r(0, 1));
-  return std::atan2(0.5 * v.norm(), c);
-}
+/// Rotation angle (rad, in [0, π]) of a rotation matrix: the library's
+/// accurate-everywhere form (core/angles.hpp), named here for the simulator.
+inline double rotationAngle(const Mat3<double>& r) { return imujoint::detail::rotationAngleAtan2(r); }
 
 /// Rotation vector (axis · angle, rad) of a unit quaternion; the short way round.
 inline Vec3<double> rotationVector(const Quat<double>& q) {
