@@ -4,3 +4,8 @@ add_subdirectory(cli)
 add_executable(evaluate_broad evaluate_broad.cpp)
 target_link_libraries(evaluate_broad PRIVATE imujoint::imujoint)
 imujoint_strict_warnings(evaluate_broad)
+
+# evaluate_robust DIR [options]: the robust ESKF on BROAD, decimated / noisy / with parameter overrides (docs/robust-eskf.md).
+add_executable(evaluate_robust evaluate_robust.cpp)
+target_link_libraries(evaluate_robust PRIVATE imujoint::imujoint)
+imujoint_strict_warnings(evaluate_robust)

@@ -4,9 +4,9 @@
 // markdown table of the inclination RMSE (deg) per trial and method, with
 // VQF's published-here figure beside ours.
 //
-// Metric (BROAD): inclination error = angle between the estimated and the
-// optical "up" axis in the body frame (up = q⁻¹·e_z for q sensor -> ENU);
-// RMSE over samples with movement == 1 and a finite optical quaternion.
+// Metric (BROAD, examples/broad_metric.hpp): inclination error = angle between
+// the estimated and the optical "up" axis in the body frame; RMSE over samples
+// with movement == 1 and a finite optical quaternion.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,11 +19,13 @@
 #include <imujoint/calibration.hpp>
 #include <imujoint/error_state_kalman.hpp>
 #include <imujoint/io/orient_csv.hpp>
+#include "broad_metric.hpp"
 #include "sora_orientation.hpp"
 
 namespace {
 
 using namespace imujoint;
+using examples::inclinationRmse;
 
 // VQF (6D, default parameters) on the five shared trials, measured on this
 // machine (shared/data/broad/README.md), keyed by the trial number.
@@ -56,21 +58,6 @@ Samples3<double> runImufilterPaper(const io::OrientInput& in, const Eigen::Matri
       gyro.topRows(still), in.acc.topRows(still), in.acc.middleRows(first, last - first + 1));
   ErrorStateKalmand f(p, ts);
   return f.batch(gyro, in.acc).up;
-}
-
-double inclinationRmse(const Samples3<double>& up, const Eigen::MatrixXd& truth) {
-  double sum = 0;
-  long n = 0;
-  for (Eigen::Index i = 0; i < up.rows(); ++i) {
-    if (truth(i, 4) != 1.0 || !truth.row(i).head<4>().allFinite()) continue;
-    const Quat<double> qOpt(truth(i, 0), truth(i, 1), truth(i, 2), truth(i, 3));
-    const Eigen::Vector3d upOpt = qOpt.normalized().conjugate() * Eigen::Vector3d::UnitZ();
-    const Eigen::Vector3d e = up.row(i).transpose();
-    const double angle = std::atan2(e.cross(upOpt).norm(), e.dot(upOpt));
-    sum += angle * angle;
-    ++n;
-  }
-  return n > 0 ? std::sqrt(sum / double(n)) * kDegPerRad : std::nan("");
 }
 
 }  // namespace
