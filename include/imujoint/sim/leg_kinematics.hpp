@@ -68,6 +68,23 @@ struct LegPose {
   Mat3<double> thigh, shank;             ///< segment frames, body → lab (columns x, y, z)
 };
 
+namespace simdetail {
+/// Pedal, ankle and hip (lab frame, m) at the crank angle with sin ψ = s1,
+/// cos ψ = c1; ankling: ankle pitch amplitude (rad). The one place this
+/// geometry is written, shared by LegModel and LegGeometry::validate().
+inline void legEndpoints(const LegGeometry& g, double ankling, double s1, double c1, Vec3<double>& hip,
+                         Vec3<double>& ankle, Vec3<double>& pedal) {
+  const double s2 = 2.0 * s1 * c1, c2 = c1 * c1 - s1 * s1;
+  pedal = g.crankCentre + Vec3<double>(g.crankLength * s1, g.pedalLateral, g.crankLength * c1);
+  const double pitch = ankling * s1;
+  const double cp = std::cos(pitch), sp = std::sin(pitch);
+  const double fx = g.footOffset.x(), fz = g.footOffset.y();
+  ankle = pedal + Vec3<double>(fx * cp - fz * sp, 0.0, fx * sp + fz * cp);
+  hip = g.crankCentre + g.hip +
+        Vec3<double>(g.pelvisAmplitude.x() * s2, g.pelvisAmplitude.y() * s1, g.pelvisAmplitude.z() * c2);
+}
+}  // namespace simdetail
+
 /// Evaluates the leg as a function of the crank angle.
 class LegModel {
 public:
@@ -124,14 +141,7 @@ public:
 
 private:
   void hipAndAnkle(double s1, double c1, Vec3<double>& hip, Vec3<double>& ankle, Vec3<double>& pedal) const {
-    const double s2 = 2.0 * s1 * c1, c2 = c1 * c1 - s1 * s1;
-    pedal = g_.crankCentre + Vec3<double>(g_.crankLength * s1, g_.pedalLateral, g_.crankLength * c1);
-    const double pitch = ankling_ * s1;
-    const double cp = std::cos(pitch), sp = std::sin(pitch);
-    const double fx = g_.footOffset.x(), fz = g_.footOffset.y();
-    ankle = pedal + Vec3<double>(fx * cp - fz * sp, 0.0, fx * sp + fz * cp);
-    hip = g_.crankCentre + g_.hip +
-          Vec3<double>(g_.pelvisAmplitude.x() * s2, g_.pelvisAmplitude.y() * s1, g_.pelvisAmplitude.z() * c2);
+    simdetail::legEndpoints(g_, ankling_, s1, c1, hip, ankle, pedal);
   }
 
   LegGeometry g_;
@@ -168,13 +178,8 @@ inline void LegGeometry::validate() const {
   const double ankling = anklingDeg * kRadPerDeg;
   for (int i = 0; i < 720; ++i) {
     const double psi = 2.0 * kPi * i / 720.0;
-    const double s1 = std::sin(psi), c1 = std::cos(psi);
-    const double pitch = ankling * s1;
-    const Vec3<double> ankle(crankLength * s1 + footOffset.x() * std::cos(pitch) - footOffset.y() * std::sin(pitch),
-                             pedalLateral,
-                             crankLength * c1 + footOffset.x() * std::sin(pitch) + footOffset.y() * std::cos(pitch));
-    const Vec3<double> h = hip + Vec3<double>(pelvisAmplitude.x() * 2 * s1 * c1, pelvisAmplitude.y() * s1,
-                                              pelvisAmplitude.z() * (c1 * c1 - s1 * s1));
+    Vec3<double> h, ankle, pedal;
+    simdetail::legEndpoints(*this, ankling, std::sin(psi), std::cos(psi), h, ankle, pedal);
     const Vec3<double> d = ankle - h;
     const double dist = d.norm();
     IMUJOINT_CHECK(dist < maxReach, "LegGeometry: hip-to-ankle distance ", dist, " m at crank angle ", i * 0.5,
