@@ -344,8 +344,7 @@ private:
     // Steps 5-6: innovation.
     const Vec3<Scalar> z = accMatlab + linPrior - gPred;
     // Step 7: A = h(gPred) = -[gPred]x; H = [A, -ts·A, I].
-    Mat3<Scalar> a;
-    a << Scalar(0), gPred.z(), -gPred.y(), -gPred.z(), Scalar(0), gPred.x(), gPred.y(), -gPred.x(), Scalar(0);
+    const Mat3<Scalar> a = -detail::skew(gPred);
     const Vec3<Scalar>& d1 = imu_.qwOrientation;
     const Vec3<Scalar>& d2 = imu_.qwGyroOffset;
     const Vec3<Scalar>& c = imu_.qwCross;
