@@ -74,7 +74,7 @@ void printSummary(const sim::Session& s, const std::filesystem::path& dir, doubl
                                   std::pair<const char*, const sim::ImuTruth*>{"shank", &t.shank}}) {
     const Vec3<double> g = imu->gyroOffset * kDegPerRad;
     line("%s: rigid-body misalignment %.2f deg, mounting error %.2f deg, gyro offset (%.2f, %.2f, %.2f) deg/s", name,
-         imu->misalignmentDeg, sim::rotationAngle(imu->mounting) * kDegPerRad, g.x(), g.y(), g.z());
+         imu->misalignmentDeg, rotationAngle(imu->mounting) * kDegPerRad, g.x(), g.y(), g.z());
   }
   if (s.params.protocol.alignment)
     line("alignment/: %.1f s recording, stationary then three held orientations", s.alignment.duration);

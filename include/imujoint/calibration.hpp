@@ -191,7 +191,7 @@ Eigen::Index detectMotionStart(const Eigen::MatrixBase<G1>& gyro1, const Eigen::
     run = moving ? run + 1 : 0;
     if (run == params.motionMinSamples) return i - run + 1;
   }
-  detail::fail("detectMotionStart: no motion in [", begin, ", ", e, "): no run of ", params.motionMinSamples,
+  imujoint::detail::fail("detectMotionStart: no motion in [", begin, ", ", e, "): no run of ", params.motionMinSamples,
                " consecutive samples with |gyro| > ", params.motionGyroThreshold,
                " rad/s on either IMU; expected the recording to contain the start of the motion");
 }
@@ -241,7 +241,7 @@ Window lastStableWindow(const Eigen::MatrixBase<G1>& gyro1, const Eigen::MatrixB
     run = stable(i) ? run + 1 : 0;
     if (run == params.length) return Window{i, params.length};
   }
-  detail::fail("lastStableWindow: no stable window found: no ", params.length,
+  imujoint::detail::fail("lastStableWindow: no stable window found: no ", params.length,
                " consecutive samples in [", begin, ", ", motionStart, ") with |gyro| <= ", params.gyroThreshold,
                " rad/s and ||acc| - ", params.accRestNorm, "| <= ", params.accTolerance,
                " m/s² on both IMUs; expected a stationary stretch before the motion (or pass the window explicitly)");

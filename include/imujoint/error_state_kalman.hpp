@@ -337,14 +337,14 @@ private:
     }
     const Scalar ts = ts_;
     // Step 2: predict with the offset-compensated gyro (body-frame increment).
-    const Quat<Scalar> qPrior = imu_.orientationNed * detail::expQuaternion<Scalar>((gyro - imu_.gyroOffset) * ts);
+    const Quat<Scalar> qPrior = imu_.orientationNed * expQuaternion((gyro - imu_.gyroOffset) * ts);
     // Step 3: predicted gravity; step 4: decayed linear-acceleration prior.
     const Vec3<Scalar> gPred = params_.gravityScaling * downBody(qPrior);
     const Vec3<Scalar> linPrior = params_.linearAccelerationDecay * imu_.linearAcceleration;
     // Steps 5-6: innovation.
     const Vec3<Scalar> z = accMatlab + linPrior - gPred;
     // Step 7: A = h(gPred) = -[gPred]x; H = [A, -ts·A, I].
-    const Mat3<Scalar> a = -detail::skew(gPred);
+    const Mat3<Scalar> a = -skew(gPred);
     const Vec3<Scalar>& d1 = imu_.qwOrientation;
     const Vec3<Scalar>& d2 = imu_.qwGyroOffset;
     const Vec3<Scalar>& c = imu_.qwCross;
@@ -369,7 +369,7 @@ private:
     const Vec3<Scalar> pOff = d2 - (kOff.cwiseProduct(v)).rowwise().sum();
     const Vec3<Scalar> pLin = d3 - kLin.diagonal().cwiseProduct(d3);
     // Step 9: correct.
-    Quat<Scalar> q = qPrior * detail::expQuaternion<Scalar>(xOri).conjugate();
+    Quat<Scalar> q = qPrior * expQuaternion(xOri).conjugate();
     q.normalize();
     if (q.w() < Scalar(0)) q.coeffs() = -q.coeffs();
     imu_.orientationNed = q;

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <vector>
 
-#include "imujoint/core/angles.hpp"
+#include "imujoint/core/rotation.hpp"
 #include "imujoint/core/checks.hpp"
 #include "imujoint/core/types.hpp"
 
@@ -90,24 +90,6 @@ Series<typename D1::Scalar> jointAngles(const Eigen::MatrixBase<D1>& g1, const E
 
 // ---------------------------------------------------------------------------
 // Reference angle from the optical system (eqs. 8-10).
-
-/// Which formula turns R_conn into its rotation angle θ.
-enum class AngleFormula {
-  /// Default. θ = atan2(|vee|/2, (tr - 1)/2): absolute error of a few eps at
-  /// every angle, exact at 0 and π, never NaN. Equal to eqs. 9-10 to rounding
-  /// wherever those are accurate.
-  Robust,
-  /// The paper exactly as written: θ = acos((tr - 1)/2) (eq. 9), eq. 10 when the
-  /// argument leaves [-1, 1]. Its angle error grows to ~sqrt(eps) (1e-8 rad in
-  /// double, 3e-4 rad in float) near 0 and π, where acos is ill-conditioned.
-  Paper
-};
-
-/// Rotation angle θ ∈ [0, π] of a 3×3 rotation matrix.
-template <class Scalar>
-inline Scalar rotationAngle(const Mat3<Scalar>& r, AngleFormula formula = AngleFormula::Robust) {
-  return formula == AngleFormula::Robust ? detail::rotationAngleAtan2(r) : detail::rotationAnglePaper(r);
-}
 
 /// θ of R_conn = R1⁻¹·R2 (eq. 8), R1⁻¹ taken as R1ᵀ (R1 a rotation, body → lab).
 template <class Scalar>

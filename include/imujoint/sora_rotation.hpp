@@ -37,9 +37,9 @@ public:
     return n > Scalar(0) ? Vec3<Scalar>(rotationVector_ / n) : Vec3<Scalar>::UnitX();
   }
   /// The rotation matrix of eq. 7.
-  Mat3<Scalar> matrix() const { return detail::expMatrix(rotationVector_); }
+  Mat3<Scalar> matrix() const { return expMatrix(rotationVector_); }
   /// The same rotation as a unit quaternion (Hamilton, w first).
-  Quat<Scalar> quaternion() const { return detail::expQuaternion(rotationVector_); }
+  Quat<Scalar> quaternion() const { return expQuaternion(rotationVector_); }
 
 private:
   Vec3<Scalar> rotationVector_;

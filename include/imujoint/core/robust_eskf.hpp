@@ -174,7 +174,7 @@ public:
     // the rate linear between samples; no constant to tune). It matters at low rates and fast turns.
     const Vec3<Scalar> rate = gyro - s.gyroBias - s.motionDrift;
     const Vec3<Scalar> inc = rate * ts_;
-    s.qI = s.qI * expQuaternion<Scalar>(inc + s.prevInc.cross(inc) / Scalar(12));
+    s.qI = s.qI * expQuaternion(inc + s.prevInc.cross(inc) / Scalar(12));
     s.prevInc = inc;
     renormalise(s.qI);
 

@@ -1,11 +1,15 @@
 #pragma once
 /// \file
-/// Small rotation kernels shared by the parts: sinc-based exponential maps that
-/// stay exact at zero angle and lose no precision for tiny angles.
+/// The SO(3) kernel shared by every part: skew/vee, the exponential map (matrix
+/// and quaternion), the logarithm (rotation vector) and the rotation angle.
+/// Each is exact at zero angle, loses no precision for tiny angles and never
+/// returns NaN for finite input.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <type_traits>
 
+#include "imujoint/core/angles.hpp"
 #include "imujoint/core/types.hpp"
 
 namespace imujoint::detail {
@@ -67,9 +71,14 @@ inline Scalar sinc(Scalar x) {
   return x2 <= Scalar(0.0625) ? horner(kSinc, x2) : std::sin(x) / x;
 }
 
+}  // namespace imujoint::detail
+
+namespace imujoint {
+
 /// Skew-symmetric matrix [v]x with [v]x·w = v × w.
-template <class Scalar>
-inline Mat3<Scalar> skew(const Vec3<Scalar>& v) {
+template <class Derived>
+inline Mat3<typename Derived::Scalar> skew(const Eigen::MatrixBase<Derived>& v) {
+  using Scalar = typename Derived::Scalar;
   Mat3<Scalar> m;
   m << Scalar(0), -v.z(), v.y(), v.z(), Scalar(0), -v.x(), -v.y(), v.x(), Scalar(0);
   return m;
@@ -80,9 +89,11 @@ inline Mat3<Scalar> skew(const Vec3<Scalar>& v) {
 /// Written with the half angle so that no 0/0 appears and small angles keep
 /// full precision: s·u = a·rv with a = sin φ/φ = sinc(φ/2)·cos(φ/2), and
 /// (1-c)·u·uᵀ = b·rv·rvᵀ with b = (1-cos φ)/φ² = ½·sinc²(φ/2).
-template <class Scalar>
-inline Mat3<Scalar> expMatrix(const Vec3<Scalar>& rv) {
-  const SoraHalfAngle<Scalar> h(rv);
+template <class Derived>
+inline Mat3<typename Derived::Scalar> expMatrix(const Eigen::MatrixBase<Derived>& rvIn) {
+  using Scalar = typename Derived::Scalar;
+  const Vec3<Scalar> rv = rvIn;
+  const detail::SoraHalfAngle<Scalar> h(rv);
   const Scalar a = h.sincHalf * h.cosHalf;
   const Scalar b = Scalar(0.5) * h.sincHalf * h.sincHalf;
   const Scalar c = Scalar(1) - Scalar(4) * h.halfSquared * b;  // cos φ = 1 - 2·sin²(φ/2)
@@ -95,11 +106,75 @@ inline Mat3<Scalar> expMatrix(const Vec3<Scalar>& rv) {
 }
 
 /// Unit quaternion of the rotation vector rv: [cos(φ/2), ½·sinc(φ/2)·rv].
-template <class Scalar>
-inline Quat<Scalar> expQuaternion(const Vec3<Scalar>& rv) {
-  const SoraHalfAngle<Scalar> h(rv);
+template <class Derived>
+inline Quat<typename Derived::Scalar> expQuaternion(const Eigen::MatrixBase<Derived>& rvIn) {
+  using Scalar = typename Derived::Scalar;
+  const Vec3<Scalar> rv = rvIn;
+  const detail::SoraHalfAngle<Scalar> h(rv);
   const Vec3<Scalar> v = (Scalar(0.5) * h.sincHalf) * rv;
   return Quat<Scalar>(h.cosHalf, v.x(), v.y(), v.z());
 }
 
-}  // namespace imujoint::detail
+
+/// vee of the antisymmetric part of m: vee((m - mᵀ)/2), so vee(skew(v)) = v.
+/// For a rotation by θ about u it is sin θ·u.
+template <class Derived>
+inline Vec3<typename Derived::Scalar> vee(const Eigen::MatrixBase<Derived>& m) {
+  using Scalar = typename Derived::Scalar;
+  return Scalar(0.5) * Vec3<Scalar>(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1));
+}
+
+/// Rotation vector (axis · angle, angle in [0, π]) of a unit quaternion, the
+/// inverse of expQuaternion: 2·atan2(|v|, w)/|v| · v with the sign of q chosen
+/// so that w >= 0 (the short way round). atan2 keeps full precision at every
+/// angle; below |v| = 1e-6 the series 2/w·(1 - |v|²/(3w²))·v is used (no 0/0).
+template <class Scalar>
+inline Vec3<Scalar> logQuaternion(const Quat<Scalar>& q) {
+  static_assert(std::is_floating_point_v<Scalar>, "logQuaternion: floating-point scalar");
+  const Scalar sign = q.w() < Scalar(0) ? Scalar(-1) : Scalar(1);
+  const Vec3<Scalar> v = sign * q.vec();
+  const Scalar w = sign * q.w();
+  const Scalar n2 = v.squaredNorm();
+  if (n2 < Scalar(1e-12)) return (Scalar(2) / w * (Scalar(1) - n2 / (Scalar(3) * w * w))) * v;
+  const Scalar n = std::sqrt(n2);
+  return (Scalar(2) * std::atan2(n, w) / n) * v;
+}
+
+/// Rotation vector of a rotation matrix, the inverse of expMatrix. Goes through
+/// Eigen's quaternion conversion, which picks the largest diagonal pivot and so
+/// stays accurate near π, where the vee of the matrix vanishes.
+template <class Derived>
+inline Vec3<typename Derived::Scalar> logMatrix(const Eigen::MatrixBase<Derived>& r) {
+  using Scalar = typename Derived::Scalar;
+  return logQuaternion(Quat<Scalar>(Mat3<Scalar>(r)));
+}
+
+/// Which formula turns a rotation matrix into its rotation angle θ.
+enum class AngleFormula {
+  /// Default. θ = atan2(|vee|/2, (tr - 1)/2): absolute error of a few eps at
+  /// every angle, exact at 0 and π, never NaN. Equal to eqs. 9-10 to rounding
+  /// wherever those are accurate.
+  Robust,
+  /// The paper exactly as written: θ = acos((tr - 1)/2) (eq. 9), eq. 10 when the
+  /// argument leaves [-1, 1]. Its angle error grows to ~sqrt(eps) (1e-8 rad in
+  /// double, 3e-4 rad in float) near 0 and π, where acos is ill-conditioned.
+  Paper
+};
+
+/// Rotation angle θ ∈ [0, π] of a 3×3 rotation matrix (eqs. 9-10 of the paper
+/// with AngleFormula::Paper).
+template <class Derived>
+inline typename Derived::Scalar rotationAngle(const Eigen::MatrixBase<Derived>& rIn,
+                                              AngleFormula formula = AngleFormula::Robust) {
+  const Mat3<typename Derived::Scalar> r = rIn;
+  return formula == AngleFormula::Robust ? detail::rotationAngleAtan2(r) : detail::rotationAnglePaper(r);
+}
+
+/// Rotation angle θ ∈ [0, π] of a unit quaternion (either sign).
+template <class Scalar>
+inline Scalar rotationAngle(const Quat<Scalar>& q) {
+  static_assert(std::is_floating_point_v<Scalar>, "rotationAngle: floating-point scalar");
+  return Scalar(2) * std::atan2(q.vec().norm(), std::abs(q.w()));
+}
+
+}  // namespace imujoint

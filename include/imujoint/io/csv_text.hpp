@@ -136,14 +136,14 @@ inline void writeFileAtomically(const std::filesystem::path& path, const std::st
     if (!out) {
       std::error_code ec;
       std::filesystem::remove(tmp, ec);
-      detail::fail(path.string(), ": write error (disk full?)");
+      imujoint::detail::fail(path.string(), ": write error (disk full?)");
     }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::filesystem::remove(tmp, ec);
-    detail::fail(path.string(), ": cannot rename the temporary file into place");
+    imujoint::detail::fail(path.string(), ": cannot rename the temporary file into place");
   }
 }
 

@@ -156,7 +156,7 @@ inline MetabaseStream readMetabaseCsv(const std::filesystem::path& path) {
   } else if (f3 == "x-axis (deg/s)") {
     s.quantity = MetabaseQuantity::AngularRate;
   } else {
-    detail::fail(name, " line 1: fourth column '", std::string(f3), "', expected 'x-axis (g)' or 'x-axis (deg/s)'");
+    imujoint::detail::fail(name, " line 1: fourth column '", std::string(f3), "', expected 'x-axis (g)' or 'x-axis (deg/s)'");
   }
   // The y and z columns must carry the same unit as x.
   const std::string unit = s.quantity == MetabaseQuantity::Acceleration ? "(g)" : "(deg/s)";

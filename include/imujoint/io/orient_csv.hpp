@@ -26,7 +26,7 @@
 
 namespace imujoint::io {
 
-namespace detail {
+namespace csvtext {
 
 inline bool isComment(std::string_view line) {
   const std::string_view t = csvtext::trim(line);
@@ -42,7 +42,7 @@ inline bool parseField(std::string_view field, double& value) {
   return csvtext::parseDouble(field, value);
 }
 
-}  // namespace detail
+}  // namespace csvtext
 
 /// Reads the named columns of a CSV file into an N×k matrix (column j = names[j]).
 /// Errors name the file, the line and what was expected.
@@ -52,7 +52,7 @@ inline Eigen::MatrixXd readCsvColumns(const std::string& path, const std::vector
   std::string_view line;
   std::vector<std::string_view> header;
   while (lines.next(line)) {
-    if (detail::isComment(line)) continue;
+    if (csvtext::isComment(line)) continue;
     csvtext::splitFields(line, header);
     for (auto& h : header) h = csvtext::trim(h);
     break;
@@ -72,13 +72,13 @@ inline Eigen::MatrixXd readCsvColumns(const std::string& path, const std::vector
   std::vector<std::string_view> fields;
   std::size_t rows = 0;
   while (lines.next(line)) {
-    if (detail::isComment(line)) continue;
+    if (csvtext::isComment(line)) continue;
     csvtext::splitFields(line, fields);
     IMUJOINT_CHECK(fields.size() == header.size(), path, ":", lines.number(), ": ", fields.size(),
                    " fields, expected ", header.size(), " as in the header");
     for (std::size_t j = 0; j < names.size(); ++j) {
       double v = 0;
-      IMUJOINT_CHECK(detail::parseField(fields[index[j]], v), path, ":", lines.number(), ": column '", names[j],
+      IMUJOINT_CHECK(csvtext::parseField(fields[index[j]], v), path, ":", lines.number(), ": column '", names[j],
                      "' = '", csvtext::trim(fields[index[j]]), "'; expected a number (or nan)");
       values.push_back(v);
     }

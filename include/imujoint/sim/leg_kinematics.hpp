@@ -68,7 +68,7 @@ struct LegPose {
   Mat3<double> thigh, shank;             ///< segment frames, body → lab (columns x, y, z)
 };
 
-namespace simdetail {
+namespace detail {
 /// Pedal, ankle and hip (lab frame, m) at the crank angle with sin ψ = s1,
 /// cos ψ = c1; ankling: ankle pitch amplitude (rad). The one place this
 /// geometry is written, shared by LegModel and LegGeometry::validate().
@@ -83,7 +83,7 @@ inline void legEndpoints(const LegGeometry& g, double ankling, double s1, double
   hip = g.crankCentre + g.hip +
         Vec3<double>(g.pelvisAmplitude.x() * s2, g.pelvisAmplitude.y() * s1, g.pelvisAmplitude.z() * c2);
 }
-}  // namespace simdetail
+}  // namespace detail
 
 /// Evaluates the leg as a function of the crank angle.
 class LegModel {
@@ -141,7 +141,7 @@ public:
 
 private:
   void hipAndAnkle(double s1, double c1, Vec3<double>& hip, Vec3<double>& ankle, Vec3<double>& pedal) const {
-    simdetail::legEndpoints(g_, ankling_, s1, c1, hip, ankle, pedal);
+    detail::legEndpoints(g_, ankling_, s1, c1, hip, ankle, pedal);
   }
 
   LegGeometry g_;
@@ -179,7 +179,7 @@ inline void LegGeometry::validate() const {
   for (int i = 0; i < 720; ++i) {
     const double psi = 2.0 * kPi * i / 720.0;
     Vec3<double> h, ankle, pedal;
-    simdetail::legEndpoints(*this, ankling, std::sin(psi), std::cos(psi), h, ankle, pedal);
+    detail::legEndpoints(*this, ankling, std::sin(psi), std::cos(psi), h, ankle, pedal);
     const Vec3<double> d = ankle - h;
     const double dist = d.norm();
     IMUJOINT_CHECK(dist < maxReach, "LegGeometry: hip-to-ankle distance ", dist, " m at crank angle ", i * 0.5,

@@ -77,7 +77,7 @@ public:
   Mat3<double> rotation(double minAngle, double maxAngle) {
     const Vec3<double> axis = unitVector();
     const double angle = uniform(minAngle, maxAngle);
-    return detail::expMatrix<double>(axis * angle);
+    return expMatrix(axis * angle);
   }
 
 private:
@@ -85,22 +85,5 @@ private:
   bool hasSpare_ = false;
   double spare_ = 0.0;
 };
-
-/// Rotation angle (rad, in [0, π]) of a rotation matrix: the library's
-/// accurate-everywhere form (core/angles.hpp), named here for the simulator.
-inline double rotationAngle(const Mat3<double>& r) { return imujoint::detail::rotationAngleAtan2(r); }
-
-/// Rotation vector (axis · angle, rad) of a unit quaternion; the short way round.
-inline Vec3<double> rotationVector(const Quat<double>& q) {
-  const double sign = q.w() < 0.0 ? -1.0 : 1.0;
-  const Vec3<double> v = sign * q.vec();
-  const double w = sign * q.w();
-  const double n = v.norm();
-  if (n < 1e-12) return (2.0 / w) * v;  // angle ≈ 2·|v|/w, exact to rounding here
-  return (2.0 * std::atan2(n, w) / n) * v;
-}
-
-/// Rotation vector of a rotation matrix (via Eigen's quaternion conversion, stable everywhere).
-inline Vec3<double> rotationVector(const Mat3<double>& r) { return rotationVector(Quat<double>(r)); }
 
 }  // namespace imujoint::sim

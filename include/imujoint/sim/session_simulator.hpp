@@ -220,7 +220,7 @@ Session simulate(const SessionParams& params, std::uint64_t seed);
 
 // ---------------------------------------------------------------- implementation
 
-namespace simdetail {
+namespace detail {
 
 /// Random stream tags (one engine each).
 enum Stream : std::uint64_t {
@@ -369,7 +369,7 @@ inline SensorState trialSensor(const LegModel& leg, const CrankMotion& crank, co
     Vec3<double> pm, pp;
     sensorFrame(leg, leg.pose(st.angle - h), m, rm, pm);
     sensorFrame(leg, leg.pose(st.angle + h), m, rp, pp);
-    out.omega = rotationVector(Mat3<double>(rm.transpose() * rp)) * (st.rate / (2.0 * h));
+    out.omega = logMatrix(rm.transpose() * rp) * (st.rate / (2.0 * h));
     const Vec3<double> d1 = (pp - pm) / (2.0 * h);
     const Vec3<double> d2 = (pp - 2.0 * p0 + pm) / (h * h);
     a = d2 * (st.rate * st.rate) + d1 * st.accel;
@@ -396,8 +396,8 @@ struct AlignmentMotion {
       const double tau = (t - holdEnd[s]) / dur;
       const double sm = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
       const double ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / dur;
-      const Vec3<double> v = rotationVector(Quat<double>(held[s].conjugate() * held[s + 1]));
-      q = held[s] * detail::expQuaternion<double>(v * sm);
+      const Vec3<double> v = logQuaternion(Quat<double>(held[s].conjugate() * held[s + 1]));
+      q = held[s] * expQuaternion(v * sm);
       out.omega = v * ds;
     }
     out.orientation = q.normalized().toRotationMatrix();
@@ -489,8 +489,8 @@ void fillOptical(const OpticalParams& o, double start, double duration, Random& 
     Vec3<double> pedal;
     frame(out.time[k], thigh, shank, pedal);
     if (noise > 0.0) {
-      thigh = thigh * detail::expMatrix<double>(rng.normal3() * noise);
-      shank = shank * detail::expMatrix<double>(rng.normal3() * noise);
+      thigh = thigh * expMatrix(rng.normal3() * noise);
+      shank = shank * expMatrix(rng.normal3() * noise);
     }
     if (o.pedalNoise > 0.0) pedal += rng.normal3() * o.pedalNoise;
     out.thigh[k] = thigh;
@@ -520,7 +520,7 @@ inline double wrap360(double deg) {
   return w;
 }
 
-}  // namespace simdetail
+}  // namespace detail
 
 /// The trial's truth as functions of time, rebuilt from a Session's parameters and seed
 /// (the same crank motion and leg that simulate() used), so it can be evaluated at any
@@ -545,7 +545,7 @@ public:
     return 180.0 - rotationAngle((p.thigh * thighMount_).transpose() * (p.shank * shankMount_)) * kDegPerRad;
   }
   /// Crank angle (deg, [0, 360), pedal-marker convention) and unwrapped (rad).
-  double crankDeg(double t) const { return simdetail::wrap360(crank_.at(t).angle * kDegPerRad); }
+  double crankDeg(double t) const { return detail::wrap360(crank_.at(t).angle * kDegPerRad); }
   double crankAngleUnwrapped(double t) const { return crank_.at(t).angle; }
   /// Instantaneous cadence (rpm).
   double cadenceRpm(double t) const { return crank_.at(t).rate * 60.0 / (2.0 * kPi); }
@@ -553,12 +553,12 @@ public:
   double timeOfEpoch(std::int64_t epochMs) const { return static_cast<double>(epochMs - startEpochMs_) / 1000.0; }
 
 private:
-  static simdetail::CrankMotion makeCrank(const SessionParams& p, std::uint64_t seed) {
-    Random rng(seed, simdetail::kCadence);
-    return simdetail::CrankMotion(p.cadence, p.protocol.stationarySeconds, p.duration(), rng);
+  static detail::CrankMotion makeCrank(const SessionParams& p, std::uint64_t seed) {
+    Random rng(seed, detail::kCadence);
+    return detail::CrankMotion(p.cadence, p.protocol.stationarySeconds, p.duration(), rng);
   }
   LegModel leg_;
-  simdetail::CrankMotion crank_;
+  detail::CrankMotion crank_;
   Mat3<double> thighMount_, shankMount_;
   std::int64_t startEpochMs_;
 };
@@ -652,7 +652,7 @@ inline void SessionParams::validate() const {
 }
 
 inline Session simulate(const SessionParams& params, std::uint64_t seed) {
-  using namespace simdetail;
+  using namespace detail;
   params.validate();
   Session session;
   session.params = params;

@@ -22,7 +22,7 @@
 
 namespace imujoint::sim {
 
-namespace writerdetail {
+namespace detail {
 
 inline io::MetabaseStream toMetabase(const ImuStream& s, bool gyro, int utcOffsetMinutes) {
   io::MetabaseStream m;
@@ -161,11 +161,11 @@ inline void imuJson(Json& j, const char* key, const ImuTruth& t, const Recording
       .close();
 }
 
-}  // namespace writerdetail
+}  // namespace detail
 
 /// truth.json: see docs/simulator.md for every field.
 inline std::string truthJson(const Session& s) {
-  using writerdetail::Json;
+  using detail::Json;
   const SessionParams& p = s.params;
   const SessionTruth& t = s.truth;
   Json j;
@@ -198,8 +198,8 @@ inline std::string truthJson(const Session& s) {
   j.openArray("cycle_starts_s");
   for (double c : t.cycleStarts) j.num(c);
   j.closeArray().close();
-  writerdetail::imuJson(j, "thigh", t.thigh, s.trial, true);
-  writerdetail::imuJson(j, "shank", t.shank, s.trial, false);
+  detail::imuJson(j, "thigh", t.thigh, s.trial, true);
+  detail::imuJson(j, "shank", t.shank, s.trial, false);
   j.open("optical")
       .boolean("enabled", p.optical.enabled)
       .num("rate_hz", p.optical.rateHz)
@@ -268,9 +268,9 @@ inline void writeSession(const Session& s, const std::filesystem::path& dir) {
   staging += ".partial-" + std::to_string(std::random_device{}());
   const auto writeAll = [&](const fs::path& into) {
     const int offset = s.params.clock.utcOffsetMinutes;
-    writerdetail::writeRecording(s.trial, into, offset, s.params.optical.enabled);
+    detail::writeRecording(s.trial, into, offset, s.params.optical.enabled);
     if (s.params.protocol.alignment)
-      writerdetail::writeRecording(s.alignment, into / "alignment", offset, s.params.optical.enabled);
+      detail::writeRecording(s.alignment, into / "alignment", offset, s.params.optical.enabled);
     io::csvtext::writeFileAtomically(into / "truth.json", truthJson(s));
     io::csvtext::writeFileAtomically(into / "truth.csv", truthCsv(s));
   };
