@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include <imujoint/error_state_kalman.hpp>
+#include <imujoint/orientation/error_state_kalman.hpp>
 
 namespace {
 

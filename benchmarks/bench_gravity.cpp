@@ -13,8 +13,8 @@
 #include <benchmark/benchmark.h>
 
 #include <imujoint/core/rotation.hpp>
-#include <imujoint/gravity_tracker.hpp>
-#include <imujoint/sora_rotation.hpp>
+#include <imujoint/orientation/gravity_tracker.hpp>
+#include <imujoint/orientation/sora_rotation.hpp>
 
 using namespace imujoint;
 

@@ -4,7 +4,7 @@
 // markdown table of the inclination RMSE (deg) per trial and method, with
 // VQF's published-here figure beside ours.
 //
-// Metric (BROAD, examples/broad_metric.hpp): inclination error = angle between
+// Metric (BROAD, imujoint/metrics/inclination.hpp): inclination error = angle between
 // the estimated and the optical "up" axis in the body frame; RMSE over samples
 // with movement == 1 and a finite optical quaternion.
 #include <algorithm>
@@ -16,16 +16,14 @@
 #include <string>
 #include <vector>
 
-#include <imujoint/calibration.hpp>
-#include <imujoint/error_state_kalman.hpp>
+#include <imujoint/imujoint.hpp>
 #include <imujoint/io/orient_csv.hpp>
-#include "broad_metric.hpp"
-#include "sora_orientation.hpp"
 
 namespace {
 
 using namespace imujoint;
-using examples::inclinationRmse;
+
+double inclinationRmse(const Samples3<double>& up, const Eigen::MatrixXd& truth) { return inclinationRmseDeg(up, truth); }
 
 // VQF (6D, default parameters) on the five shared trials, measured on this
 // machine (shared/data/broad/README.md), keyed by the trial number.
@@ -83,11 +81,11 @@ int main(int argc, char** argv) {
       const io::OrientInput in = io::readOrientCsv(file.string());
       const Eigen::MatrixXd truth =
           io::readCsvColumns(file.string(), {"opt_qw", "opt_qx", "opt_qy", "opt_qz", "movement"});
-      const double ts = 1.0 / io::medianSampleRate(in.time, file.string());
+      const double ts = 1.0 / medianSampleRate(in.time, file.string());
       const double r[4] = {inclinationRmse(runEskf(EskfMode::Imufilter, in, ts), truth),
                            inclinationRmse(runImufilterPaper(in, truth, ts), truth),
                            inclinationRmse(runEskf(EskfMode::Robust, in, ts), truth),
-                           inclinationRmse(examples::soraOrientation(in.gyro, in.acc, ts).up, truth)};
+                           inclinationRmse(SoraIntegratord(ts).batch(in.gyro, in.acc).up, truth)};
       const std::string stem = file.stem().string();
       const auto v = kVqf.find(stem.substr(0, 2));
       char vqf[32] = "–";

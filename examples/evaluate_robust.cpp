@@ -1,7 +1,7 @@
 // evaluate_robust DIR [options] [name=value ...]: the robust ESKF
-// (detail::RobustEskf<double>, what ErrorStateKalman runs in Mode::Robust) on
+// (RobustEskf<double>, what ErrorStateKalman runs in Mode::Robust) on
 // every BROAD trial CSV in DIR, scored with the BROAD inclination metric
-// (examples/broad_metric.hpp). Reproduces the tables of docs/robust-eskf.md:
+// (imujoint/metrics/inclination.hpp). Reproduces the tables of docs/robust-eskf.md:
 //
 //   (no option)       rows for the recorded rate and box-averaged decimation by 2 and 3
 //   dec=N             only decimation by N (N = 1: as recorded)
@@ -28,14 +28,14 @@
 #include <string>
 #include <vector>
 
-#include <imujoint/core/robust_eskf.hpp>
+#include <imujoint/orientation/robust_eskf.hpp>
 #include <imujoint/io/orient_csv.hpp>
-#include "broad_metric.hpp"
+#include <imujoint/metrics/inclination.hpp>
 
 namespace {
 
 using namespace imujoint;
-using Params = detail::RobustEskfParams<double>;
+using Params = RobustEskfParams<double>;
 
 struct Trial {
   std::string name;
@@ -94,14 +94,14 @@ Trial decimate(const Trial& t, int d, bool plain) {
 double run(const Trial& t, const Params& p, bool* finite) {
   const Eigen::Index n = t.in.time.size();
   const double ts = (t.in.time(n - 1) - t.in.time(0)) / double(n - 1);
-  detail::RobustEskf<double> f(p, ts);
+  RobustEskf<double> f(p, ts);
   Samples3<double> up(n, 3);
   for (Eigen::Index i = 0; i < n; ++i) {
     f.update(t.in.gyro.row(i).transpose(), t.in.acc.row(i).transpose());
     up.row(i) = f.up().transpose();
-    if (!up.row(i).allFinite() || !f.gyroBias().allFinite()) *finite = false;
+    if (!up.row(i).allFinite() || !f.gyroOffset().allFinite()) *finite = false;
   }
-  return examples::inclinationRmse(up, t.truth);
+  return inclinationRmseDeg(up, t.truth);
 }
 
 }  // namespace

@@ -19,7 +19,7 @@
 //     (float and double agree to 2e-4 deg; the spread is the start offset)
 //   robust                             0.496   0.650   -> 0.650 + 0.154 = 0.804
 //     (robust_eskf.hpp as of commit 6c45c3b)
-#include <imujoint/error_state_kalman.hpp>
+#include <imujoint/orientation/error_state_kalman.hpp>
 #include <imujoint/io/orient_csv.hpp>
 
 #include <algorithm>

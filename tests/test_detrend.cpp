@@ -1,4 +1,4 @@
-#include <imujoint/detrend.hpp>
+#include <imujoint/signal/detrend.hpp>
 
 #include <type_traits>
 

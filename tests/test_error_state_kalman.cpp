@@ -1,4 +1,4 @@
-#include <imujoint/error_state_kalman.hpp>
+#include <imujoint/orientation/error_state_kalman.hpp>
 
 #include <random>
 #include <string>
@@ -380,11 +380,11 @@ TEST_CASE("imufilterParamsFromWindows: largest per-axis variance of each window,
   Samples3<double> gyroAll(2 * n, 3), accAll(2 * n, 3);
   gyroAll << gyro, alternating(n, {0, 0, 0}, {1, 1, 1});
   accAll << accStill, accCycling;
-  const ErrorStateKalmand::Params q = imufilterParamsFromWindows(gyroAll, accAll, ImufilterWindows{0, n, n, n});
+  const ErrorStateKalmand::Params q = imufilterParamsFromWindows(gyroAll, accAll, Window{0, n}, Window{n, n});
   CHECK(q.gyroscopeNoise == p.gyroscopeNoise);
   CHECK(q.accelerometerNoise == p.accelerometerNoise);
   CHECK(q.linearAccelerationNoise == p.linearAccelerationNoise);
-  CHECK_THROWS_WITH_AS(imufilterParamsFromWindows(gyroAll, accAll, ImufilterWindows{0, n, 2 * n - 10, n}),
+  CHECK_THROWS_WITH_AS(imufilterParamsFromWindows(gyroAll, accAll, Window{0, n}, Window{2 * n - 10, n}),
                        doctest::Contains("does not fit"), Error);
   CHECK_THROWS_WITH_AS(imufilterParamsFromWindows(gyro.topRows(1), accStill, accCycling),
                        doctest::Contains("expected at least 2"), Error);
@@ -477,7 +477,7 @@ TEST_CASE("imufilter mode equals the dense equations of eskf.md, sample by sampl
                                   Eigen::Vector3d(1.5 * std::sin(6 * t), 0.8 * std::cos(5 * t), 0.5 * std::sin(7 * t));
       f.update(gyro, acc);
       dense.step(gyro, acc);
-      const auto& s = f.state().imufilter;
+      const auto& s = f.imufilter()->state();
       REQUIRE(test::rotationDistance(s.orientationNed, dense.q) <= 1e-9);
       REQUIRE((s.gyroOffset - dense.b).norm() <= 1e-11);
       REQUIRE((s.linearAcceleration - dense.lin).norm() <= 1e-9);

@@ -1,7 +1,7 @@
 // ErrorStateKalman on a simulated pedalling session (sim/session_simulator.hpp):
 // the up axis of each mode against the simulator's true IMU orientation.
 #include <imujoint/calibration.hpp>
-#include <imujoint/error_state_kalman.hpp>
+#include <imujoint/orientation/error_state_kalman.hpp>
 #include <imujoint/sim/session_simulator.hpp>
 
 #include <string>

@@ -1,5 +1,5 @@
-#include <imujoint/gravity_tracker.hpp>
-#include <imujoint/sora_rotation.hpp>
+#include <imujoint/orientation/gravity_tracker.hpp>
+#include <imujoint/orientation/sora_rotation.hpp>
 
 #include "support.hpp"
 

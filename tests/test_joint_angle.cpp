@@ -1,4 +1,4 @@
-#include <imujoint/joint_angle.hpp>
+#include <imujoint/joint.hpp>
 
 #include <vector>
 

@@ -2,7 +2,7 @@
 // independently known truth: synthetic IMU signals of analytic motions
 // (gravity and angular velocity written down from the motion, not from the
 // filter), with seeded white noise of a realistic MEMS level.
-#include <imujoint/core/robust_eskf.hpp>
+#include <imujoint/orientation/robust_eskf.hpp>
 
 #include "support.hpp"
 
@@ -27,8 +27,8 @@ Eigen::Vector3d upInBody(const Eigen::Quaterniond& q) { return q.conjugate() * E
 Eigen::Vector3d gravityReading(const Eigen::Quaterniond& q) { return kG * upInBody(q); }
 
 template <class S>
-detail::RobustEskf<S> makeFilter(double ts) {
-  return detail::RobustEskf<S>(detail::RobustEskfParams<S>{}, S(ts));
+RobustEskf<S> makeFilter(double ts) {
+  return RobustEskf<S>(RobustEskfParams<S>{}, S(ts));
 }
 
 }  // namespace
@@ -50,7 +50,7 @@ TEST_CASE_TEMPLATE("stationary, tilted, constant gyro offset: offset to 0.02 deg
     f.update(gyro.cast<S>(), acc.cast<S>());
   }
   CHECK(f.rest());
-  const Eigen::Vector3d bias = f.gyroBias().template cast<double>();
+  const Eigen::Vector3d bias = f.gyroOffset().template cast<double>();
   for (int axis = 0; axis < 3; ++axis) {
     CAPTURE(axis);
     CHECK(std::abs(bias(axis) - offset(axis)) * kDegPerRad <= 0.02);  // per axis
@@ -74,7 +74,7 @@ TEST_CASE_TEMPLATE("constant turn about the vertical: tilt kept, heading turns a
   }
   CHECK_FALSE(f.rest());
   CHECK(angleDeg(f.up(), upInBody(q0)) <= tol<S>(1e-6, 1e-3));
-  IMUJOINT_CHECK_NEAR(f.gyroBias().template cast<double>(), Eigen::Vector3d::Zero(), tol<S>(1e-9, 1e-6));
+  IMUJOINT_CHECK_NEAR(f.gyroOffset().template cast<double>(), Eigen::Vector3d::Zero(), tol<S>(1e-9, 1e-6));
   // orientation(t2) · orientation(t1)⁻¹ is the global turn Rz(w·(t2 - t1)), t2 - t1 = (n - 1 - 200)·ts
   const Eigen::Quaterniond turn = (f.orientation() * at1s.conjugate()).template cast<double>();
   const Eigen::Quaterniond expected(Eigen::AngleAxisd(w * (n - 1 - 200) * ts, Eigen::Vector3d::UnitZ()));
@@ -123,7 +123,7 @@ TEST_CASE_TEMPLATE("a 2 g jerk while stationary moves the tilt by less than 0.5 
   }
   CHECK(worst <= 0.5);
   // the jerk is not learnt as gyro offset
-  CHECK((f.gyroBias().template cast<double>() - offset).norm() * kDegPerRad <= 0.05);
+  CHECK((f.gyroOffset().template cast<double>() - offset).norm() * kDegPerRad <= 0.05);
 }
 
 TEST_CASE_TEMPLATE("reset and state round trip", S, float, double) {
@@ -159,39 +159,42 @@ TEST_CASE_TEMPLATE("reset and state round trip", S, float, double) {
 }
 
 TEST_CASE("RobustEskfParams: a non-finite value is rejected") {
-  detail::RobustEskfParams<double> p;
+  RobustEskfParams<double> p;
   p.tauAcc = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS_WITH_AS(p.validate(), doctest::Contains("RobustEskfParams.tauAcc = nan"), imujoint::Error);
 }
 
 TEST_CASE("RobustEskfParams: a negative value is rejected") {
-  detail::RobustEskfParams<double> p;
+  RobustEskfParams<double> p;
   p.tauDrift = -1;
   CHECK_THROWS_WITH_AS(p.validate(), doctest::Contains("RobustEskfParams.tauDrift = -1 s, expected finite and >= 0"),
                        imujoint::Error);
 }
 
 TEST_CASE("RobustEskfParams: zero where a positive value is needed is rejected") {
-  detail::RobustEskfParams<float> p;
+  RobustEskfParams<float> p;
   p.rateRef = 0;
-  CHECK_THROWS_WITH_AS(detail::RobustEskf<float>(p, 0.01f), doctest::Contains("RobustEskfParams.rateRef = 0 rad/s, expected finite and > 0"),
+  CHECK_THROWS_WITH_AS(RobustEskf<float>(p, 0.01f), doctest::Contains("RobustEskfParams.rateRef = 0 rad/s, expected finite and > 0"),
                        imujoint::Error);
 }
 
 TEST_CASE("RobustEskf: an invalid sample time is rejected") {
-  CHECK_THROWS_WITH_AS(detail::RobustEskf<double>({}, 0.0), doctest::Contains("RobustEskf: sample time = 0"),
+  CHECK_THROWS_WITH_AS(RobustEskf<double>({}, 0.0), doctest::Contains("RobustEskf: sample time = 0"),
                        imujoint::Error);
-  CHECK_THROWS_WITH_AS(detail::RobustEskf<double>({}, std::numeric_limits<double>::infinity()),
+  CHECK_THROWS_WITH_AS(RobustEskf<double>({}, std::numeric_limits<double>::infinity()),
                        doctest::Contains("expected a finite sample time > 0"), imujoint::Error);
 }
 
-TEST_CASE_TEMPLATE("free fall from the first sample: the gyro alone carries the orientation, state stays finite", S,
+TEST_CASE_TEMPLATE("free fall after the first sample: the gyro alone carries the orientation, state stays finite", S,
                    float, double) {
-  // A zero accelerometer gives no gravity reference at all; a constant 30 °/s turn about x must then be
-  // integrated exactly: after 2 s the orientation is Rx(60°) (the initial orientation is the identity).
+  // A zero accelerometer gives no new gravity information; a constant 30 °/s turn about x must then be
+  // integrated exactly: after 2 s the orientation is Rx(60°). The first sample (a zero first accelerometer
+  // cannot start a filter: it is skipped) reads gravity along +z, so the start is the identity.
   const double ts = 0.01, w = 30 * kRadPerDeg;
   auto f = makeFilter<S>(ts);
-  for (int i = 0; i <= 200; ++i) f.update(Vec3<S>(S(w), S(0), S(0)), Vec3<S>::Zero());
+  CHECK(!f.update(Vec3<S>::Zero(), Vec3<S>::Zero()));
+  CHECK(f.update(Vec3<S>(S(w), S(0), S(0)), Vec3<S>(S(0), S(0), S(9.81))));
+  for (int i = 1; i <= 200; ++i) f.update(Vec3<S>(S(w), S(0), S(0)), Vec3<S>::Zero());
   REQUIRE(f.orientation().coeffs().allFinite());
   const Eigen::Quaterniond expected(Eigen::AngleAxisd(w * 200 * ts, Eigen::Vector3d::UnitX()));
   CHECK(f.orientation().template cast<double>().angularDistance(expected) * kDegPerRad <= tol<S>(1e-9, 1e-3));
@@ -207,7 +210,7 @@ double coningErrorDeg(double hz) {
   const double ts = 1 / hz, a = 2 * kPi, b = 3 * kPi;
   const int n = static_cast<int>(std::lround(hz));
   auto f = makeFilter<S>(ts);
-  f.update(Vec3<S>::Zero(), Vec3<S>::Zero());  // t = 0: identity, like the truth
+  f.update(Vec3<S>::Zero(), Vec3<S>(S(0), S(0), S(9.81)));  // t = 0: identity, like the truth; then free fall
   for (int i = 1; i <= n; ++i) {
     const double t0 = (i - 1) * ts, t1 = i * ts;
     const Eigen::Vector3d mean(b, a * (std::cos(b * t0) - std::cos(b * t1)) / (b * ts),
@@ -248,7 +251,7 @@ double steadyTurn(double wDegPerS, double seconds, double tail, Eigen::Vector3d&
     f.update((Eigen::Vector3d(w, 0, 0) + offset).cast<S>(), gravityReading(q).cast<S>());
     if (i * ts >= seconds - tail) worst = std::max(worst, angleDeg(f.up(), upInBody(q)));
   }
-  bias = f.gyroBias().template cast<double>() - offset;  // the error of the estimate
+  bias = f.gyroOffset().template cast<double>() - offset;  // the error of the estimate
   rest = f.rest();
   return worst;
 }

@@ -11,7 +11,7 @@
 
 #include <imujoint/io.hpp>
 #include <imujoint/sim.hpp>
-#include <imujoint/sora_rotation.hpp>
+#include <imujoint/orientation/sora_rotation.hpp>
 
 #include "support.hpp"
 

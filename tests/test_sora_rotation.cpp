@@ -1,4 +1,4 @@
-#include <imujoint/sora_rotation.hpp>
+#include <imujoint/orientation/sora_rotation.hpp>
 
 #include "support.hpp"
 

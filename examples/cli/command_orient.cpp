@@ -4,13 +4,15 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
-#include <imujoint/error_state_kalman.hpp>
 #include <imujoint/io/orient_csv.hpp>
+#include <imujoint/orientation/error_state_kalman.hpp>
+#include <imujoint/orientation/sora_integrator.hpp>
+#include <imujoint/signal/sample_rate.hpp>
 
-#include "../sora_orientation.hpp"
 #include "commands.hpp"
 
 namespace imujoint::cli {
@@ -41,14 +43,14 @@ void addOrientCommand(CLI::App& app) {
     o.rateGiven = rateOption->count() > 0;
     const io::OrientInput in = io::readOrientCsv(o.input);
     double rate = o.rate;
-    if (!o.rateGiven) rate = io::medianSampleRate(in.time, o.input);
+    if (!o.rateGiven) rate = medianSampleRate(in.time, o.input);
     IMUJOINT_CHECK(std::isfinite(rate) && rate > 0, "--rate = ", rate, " Hz; expected a finite rate > 0");
     const double ts = 1.0 / rate;
     const Eigen::Index n = in.gyro.rows();
     ErrorStateKalmand::Quaternions quats(n, 4);
     Samples3<double> up(n, 3);
     if (o.method == "sora") {  // pure gyro integration (SORA, eqs. 5-7) from the first accelerometer tilt
-      auto out = examples::soraOrientation(in.gyro, in.acc, ts);
+      auto out = SoraIntegratord(ts).batch(in.gyro, in.acc);
       quats = std::move(out.quaternions);
       up = std::move(out.up);
     } else {

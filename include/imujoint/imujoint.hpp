@@ -1,14 +1,12 @@
 #pragma once
 /// \file
-/// Umbrella header: the core and every part. The file readers/writers and the
-/// session simulator have their own umbrellas, imujoint/io.hpp and imujoint/sim.hpp.
-#include "imujoint/core/angles.hpp"
-#include "imujoint/core/error.hpp"
-#include "imujoint/core/types.hpp"
-#include "imujoint/core/window_statistics.hpp"
+/// Umbrella header: the core and every part, folder by folder. The file
+/// readers/writers, the session simulator and the pipeline have their own
+/// umbrellas (imujoint/io.hpp, imujoint/sim.hpp, imujoint/pipeline.hpp): they
+/// sit above the parts and pull in more than a part needs.
+#include "imujoint/core.hpp"
+#include "imujoint/orientation.hpp"
 #include "imujoint/calibration.hpp"
-#include "imujoint/detrend.hpp"
-#include "imujoint/error_state_kalman.hpp"
-#include "imujoint/gravity_tracker.hpp"
-#include "imujoint/joint_angle.hpp"
-#include "imujoint/sora_rotation.hpp"
+#include "imujoint/signal.hpp"
+#include "imujoint/joint.hpp"
+#include "imujoint/metrics.hpp"

@@ -58,3 +58,15 @@ inline Scalar rotationAnglePaper(const Mat3<Scalar>& m) {
 }
 
 }  // namespace imujoint::detail
+
+namespace imujoint {
+
+/// An angle in degrees wrapped to [0, 360).
+template <class Scalar>
+inline Scalar wrap360(Scalar deg) {
+  Scalar w = std::fmod(deg, Scalar(360));
+  if (w < Scalar(0)) w += Scalar(360);
+  return w >= Scalar(360) ? Scalar(0) : w;  // -1e-20 + 360 rounds to 360
+}
+
+}  // namespace imujoint

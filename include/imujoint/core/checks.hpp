@@ -17,6 +17,13 @@ inline void checkSampleTime(Scalar ts, const char* name = "Ts") {
                  " s: expected a finite sample time > 0");
 }
 
+/// Sample rate in Hz: finite and > 0 (`name` is the part that takes it).
+template <class Scalar>
+inline void checkSampleRate(Scalar rateHz, const char* name) {
+  IMUJOINT_CHECK(std::isfinite(rateHz) && rateHz > Scalar(0), name, ": sample rate = ", rateHz,
+                 " Hz, expected a finite rate > 0");
+}
+
 /// Every entry finite; names the first bad row (sample index) and column.
 template <class Derived>
 inline void checkFinite(const Eigen::MatrixBase<Derived>& m, const char* name) {
@@ -36,14 +43,6 @@ inline void checkRows(const Eigen::MatrixBase<Derived>& m, Eigen::Index minRows,
 template <class Derived>
 inline void checkCols(const Eigen::MatrixBase<Derived>& m, Eigen::Index cols, const char* name) {
   IMUJOINT_CHECK(m.cols() == cols, name, ": ", m.cols(), " columns, expected ", cols);
-}
-
-/// Timestamps strictly increasing; names the first index that is not.
-template <class Derived>
-inline void checkIncreasing(const Eigen::MatrixBase<Derived>& t, const char* name) {
-  for (Eigen::Index i = 1; i < t.size(); ++i)
-    IMUJOINT_CHECK(t(i) > t(i - 1), name, ": time goes backwards or repeats at index ", i, " (",
-                   t(i - 1), " then ", t(i), "); expected strictly increasing times");
 }
 
 /// Rows [start, start + length) lie inside the series and length >= 1.

@@ -114,19 +114,6 @@ inline OrientInput readOrientCsv(const std::string& path) {
   return in;
 }
 
-/// Sample rate (Hz) from the median step of strictly increasing times t (s),
-/// as readOrientCsv returns them; `name` (e.g. the file) goes into the error.
-inline double medianSampleRate(const Series<double>& t, const std::string& name) {
-  IMUJOINT_CHECK(t.size() >= 2, name, ": ", t.size(), " sample(s); expected at least 2 to derive the rate from t_s");
-  std::vector<double> steps(static_cast<std::size_t>(t.size() - 1));
-  for (Eigen::Index i = 1; i < t.size(); ++i) steps[static_cast<std::size_t>(i - 1)] = t(i) - t(i - 1);
-  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
-  const double dt = steps[steps.size() / 2];
-  IMUJOINT_CHECK(std::isfinite(dt) && dt > 0, name, ": median time step of t_s = ", dt,
-                 " s; expected finite, strictly increasing times");
-  return 1.0 / dt;
-}
-
 /// Writes `t_s,qw,qx,qy,qz,up_x,up_y,up_z`: time (N), quaternions (N×4, w x y z,
 /// body -> global z up), up (N×3, body frame). Temp file + rename.
 template <class DT, class DQ, class DU>

@@ -8,7 +8,7 @@
 ///     DIR/truth.json  DIR/truth.csv                                   ground truth
 ///
 /// The only sim header that uses io/ (the simulator itself depends on core only).
-/// Every file goes through a temporary name and a rename; JSON is written by hand.
+/// Every file goes through a temporary name and a rename; JSON through io::JsonWriter.
 #include <filesystem>
 #include <random>
 #include <string>
@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "imujoint/io/csv_text.hpp"
+#include "imujoint/io/json_writer.hpp"
 #include "imujoint/io/metabase_csv.hpp"
 #include "imujoint/io/reference_csv.hpp"
 #include "imujoint/sim/session_simulator.hpp"
@@ -54,96 +55,7 @@ inline void writeRecording(const Recording& r, const std::filesystem::path& dir,
   if (reference) io::writeReferenceCsv(dir / "reference.csv", toReference(r.reference));
 }
 
-/// A tiny hand-written JSON emitter (keys in insertion order, numbers shortest
-/// round-trip; small numeric arrays on one line).
-class Json {
-public:
-  Json& open(const char* key = nullptr) { return begin(key, '{', false); }
-  Json& openArray(const char* key = nullptr, bool oneLine = false) { return begin(key, '[', oneLine); }
-  Json& close() { return end('}'); }
-  Json& closeArray() { return end(']'); }
-  Json& num(const char* key, double v) {
-    item(key);
-    io::csvtext::appendShortest(s_, v);
-    return *this;
-  }
-  Json& num(double v) { return num(nullptr, v); }
-  Json& integer(const char* key, std::int64_t v) {
-    item(key);
-    io::csvtext::appendInt(s_, v);
-    return *this;
-  }
-  Json& str(const char* key, const std::string& v) {
-    item(key);
-    s_ += '"';
-    s_ += v;  // only fixed ASCII identifiers are written
-    s_ += '"';
-    return *this;
-  }
-  Json& boolean(const char* key, bool v) {
-    item(key);
-    s_ += v ? "true" : "false";
-    return *this;
-  }
-  Json& vec(const char* key, const Vec3<double>& v, double scale = 1.0) {
-    openArray(key, true);
-    for (int i = 0; i < 3; ++i) num(v[i] * scale);
-    return closeArray();
-  }
-  Json& mat(const char* key, const Mat3<double>& m) {
-    openArray(key, true);
-    for (int r = 0; r < 3; ++r) {
-      openArray(nullptr, true);
-      for (int c = 0; c < 3; ++c) num(m(r, c));
-      closeArray();
-    }
-    return closeArray();
-  }
-  Json& quat(const char* key, const Quat<double>& q) {
-    openArray(key, true);
-    num(q.w()).num(q.x()).num(q.y()).num(q.z());
-    return closeArray();
-  }
-  std::string text() const { return s_ + "\n"; }
-
-private:
-  Json& begin(const char* key, char c, bool oneLine) {
-    item(key);
-    s_ += c;
-    first_ = true;
-    oneLine_.push_back(oneLine || (!oneLine_.empty() && oneLine_.back()));
-    return *this;
-  }
-  Json& end(char c) {
-    const bool oneLine = oneLine_.back();
-    oneLine_.pop_back();
-    if (!oneLine) newline();
-    s_ += c;
-    first_ = false;
-    return *this;
-  }
-  void newline() {
-    s_ += '\n';
-    s_.append(2 * oneLine_.size(), ' ');
-  }
-  void item(const char* key) {
-    if (!oneLine_.empty()) {
-      if (!first_) s_ += oneLine_.back() ? ", " : ",";
-      if (!oneLine_.back()) newline();
-    }
-    first_ = false;
-    if (key != nullptr) {
-      s_ += '"';
-      s_ += key;
-      s_ += "\": ";
-    }
-  }
-  std::string s_;
-  bool first_ = true;
-  std::vector<bool> oneLine_;
-};
-
-inline void imuJson(Json& j, const char* key, const ImuTruth& t, const Recording& trial, bool thigh) {
+inline void imuJson(io::JsonWriter& j, const char* key, const ImuTruth& t, const Recording& trial, bool thigh) {
   const ImuRecording& r = thigh ? trial.thigh : trial.shank;
   j.open(key)
       .mat("mounting_rotation", t.mounting)
@@ -165,10 +77,10 @@ inline void imuJson(Json& j, const char* key, const ImuTruth& t, const Recording
 
 /// truth.json: see docs/simulator.md for every field.
 inline std::string truthJson(const Session& s) {
-  using detail::Json;
+  using io::JsonWriter;
   const SessionParams& p = s.params;
   const SessionTruth& t = s.truth;
-  Json j;
+  JsonWriter j;
   j.open();
   j.str("format", "imujoint-sim-truth-1").integer("seed", static_cast<std::int64_t>(s.seed));
   j.open("params")

@@ -1,69 +1,51 @@
 #pragma once
 /// \file
-/// ErrorStateKalman<S>: 6D orientation / gravity filter (gyroscope + accelerometer).
+/// ImufilterEskf<S>: an independent implementation of the error-state Kalman
+/// filter the paper used (MATLAB imufilter, paper §2.2 and §3.4; the equations
+/// in our words are in docs/eskf.md). 9-value error state: orientation error
+/// (rad), gyroscope-offset error (rad/s), linear-acceleration error (m/s²).
 ///
-/// Two modes share one API:
-///  - Mode::Imufilter: an independent implementation of the error-state Kalman
-///    filter the paper used (MATLAB imufilter, paper §2.2 and §3.4; the
-///    equations are described in docs/eskf.md). 9-value error state:
-///    orientation error (rad), gyroscope-offset error (rad/s),
-///    linear-acceleration error (m/s²).
-///  - Mode::Robust: our own design (detail::RobustEskf, core/robust_eskf.hpp).
-///
-/// Frames (both modes, every public output):
+/// Frames of every public output (as for every filter in orientation/):
 ///  - inputs in the sensor (body) frame: gyro rad/s, accelerometer m/s² with the
 ///    PHYSICAL sign (+9.81 on the axis that points up at rest);
-///  - orientation(): body -> global, global z UP (ENU-like: x "east", y "north").
-///    The heading is not observable without a magnetometer: at the first sample
-///    "north" is the horizontal projection of the body x axis (MATLAB's choice),
-///    so only the tilt is comparable between two filters;
+///  - orientation(): body -> global, global z UP (ENU-like). The heading is not
+///    observable without a magnetometer: at the first sample "north" is the
+///    horizontal projection of the body x axis (MATLAB's choice), so only the
+///    tilt is comparable between two filters;
 ///  - up(): the unit global z axis expressed in the body frame (q⁻¹·e_z).
 ///
-/// Internally the imufilter mode runs MATLAB's equations in MATLAB's frames:
-/// navigation frame NED, accelerometer with MATLAB's sign (at rest it reads
-/// +9.81 along "down", i.e. the negated physical reading), and a quaternion
-/// that, read as a Hamilton point rotation, maps body -> NED (MATLAB's "frame"
-/// rotation NED -> body is the same four numbers). The outputs are converted
-/// once: q_ENU = q_(NED->ENU) ⊗ q_NED, up = -down.
+/// Internally the filter runs MATLAB's equations in MATLAB's frames: navigation
+/// frame NED, accelerometer with MATLAB's sign (at rest it reads +9.81 along
+/// "down", i.e. the negated physical reading), and a quaternion that, read as a
+/// Hamilton point rotation, maps body -> NED (MATLAB's "frame" rotation NED ->
+/// body is the same four numbers). The outputs are converted once:
+/// q_ENU = q_(NED->ENU) ⊗ q_NED, up = -down.
 ///
-/// Non-finite samples (any of the six values NaN or ±inf) are skipped: the
-/// state is left exactly as it was and skippedSamples() counts them. A first
-/// accelerometer sample of zero length cannot start the filter and is skipped
-/// (and counted) the same way.
+/// Unusable samples (non-finite or beyond the physical limits of
+/// orientation_batch.hpp) are skipped: the state is left exactly as it was and
+/// skippedSamples() counts them. A first accelerometer sample of zero length
+/// cannot start the filter and is skipped (and counted) the same way.
 #include <cmath>
-#include <cstddef>
 #include <cstdint>
-#include <limits>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
-#include "imujoint/core/window_statistics.hpp"
 #include "imujoint/core/checks.hpp"
 #include "imujoint/core/error.hpp"
-#include "imujoint/core/robust_eskf.hpp"
 #include "imujoint/core/rotation.hpp"
 #include "imujoint/core/types.hpp"
+#include "imujoint/core/window_statistics.hpp"
+#include "imujoint/orientation/orientation_batch.hpp"
 
 namespace imujoint {
 
-/// Which algorithm ErrorStateKalman runs.
-enum class EskfMode {
-  Imufilter,  ///< MATLAB imufilter's error-state Kalman filter (the paper's; docs/eskf.md)
-  Robust,     ///< our own robust design (core/robust_eskf.hpp)
-};
-
-/// Parameters of ErrorStateKalman. Variances are per axis (the filter uses
-/// scalar·I₃). Defaults of the imufilter fields are MATLAB's defaults.
+/// Parameters of ImufilterEskf. Variances are per axis (the filter uses
+/// scalar·I₃). Defaults are MATLAB's defaults.
 template <class Scalar>
-struct ErrorStateKalmanParams {
-  using Mode = EskfMode;
-
-  /// Algorithm. Default Robust (the better one; Imufilter reproduces the paper).
-  Mode mode = Mode::Robust;
-
-  // ---- imufilter mode (MATLAB property names in brackets) -------------------
+struct ImufilterEskfParams {
+  // MATLAB property names in brackets.
   /// [AccelerometerNoise] (m/s²)². Default 1.924722e-4.
   Scalar accelerometerNoise = Scalar(1.924722e-4);
   /// [GyroscopeNoise] (rad/s)². Default 9.1385e-5.
@@ -88,10 +70,6 @@ struct ErrorStateKalmanParams {
   /// linear-acceleration state). See docs/eskf.md.
   Scalar gravityScaling = Scalar(9.81);
 
-  // ---- robust mode ------------------------------------------------------------
-  /// Parameters of the robust mode (documented in core/robust_eskf.hpp).
-  detail::RobustEskfParams<Scalar> robust{};
-
   /// Throws imujoint::Error naming the first bad field.
   void validate() const {
     checkVariance(accelerometerNoise, "accelerometerNoise");
@@ -103,43 +81,38 @@ struct ErrorStateKalmanParams {
     checkVariance(initialLinearAccelerationVariance, "initialLinearAccelerationVariance");
     // Qv = (accelerometerNoise + linearAccelerationNoise + ...)·I must be invertible.
     IMUJOINT_CHECK(accelerometerNoise + linearAccelerationNoise > Scalar(0),
-                   "ErrorStateKalman params: accelerometerNoise + linearAccelerationNoise = 0; expected > 0 "
+                   "ImufilterEskf params: accelerometerNoise + linearAccelerationNoise = 0; expected > 0 "
                    "(the measurement covariance must be invertible)");
     IMUJOINT_CHECK(std::isfinite(linearAccelerationDecay) && linearAccelerationDecay >= Scalar(0) &&
                        linearAccelerationDecay < Scalar(1),
-                   "ErrorStateKalman params: linearAccelerationDecay = ", linearAccelerationDecay,
+                   "ImufilterEskf params: linearAccelerationDecay = ", linearAccelerationDecay,
                    ", expected a finite value in [0, 1)");
     IMUJOINT_CHECK(std::isfinite(gravityScaling) && gravityScaling > Scalar(0),
-                   "ErrorStateKalman params: gravityScaling = ", gravityScaling,
+                   "ImufilterEskf params: gravityScaling = ", gravityScaling,
                    " m/s^2, expected finite and > 0 (9.81, or 1 for the older unit-vector variant)");
-    IMUJOINT_CHECK(mode == Mode::Imufilter || mode == Mode::Robust, "ErrorStateKalman params: mode = ",
-                   static_cast<int>(mode), ", expected Imufilter or Robust");
-    robust.validate();
   }
 
 private:
   static void checkVariance(Scalar v, const char* name) {
-    IMUJOINT_CHECK(std::isfinite(v), "ErrorStateKalman params: ", name, " = ", v,
+    IMUJOINT_CHECK(std::isfinite(v), "ImufilterEskf params: ", name, " = ", v,
                    " is not finite; expected a finite variance >= 0");
-    IMUJOINT_CHECK(v >= Scalar(0), "ErrorStateKalman params: ", name, " = ", v,
+    IMUJOINT_CHECK(v >= Scalar(0), "ImufilterEskf params: ", name, " = ", v,
                    " is a negative variance; expected >= 0");
   }
 };
 
 template <class Scalar>
-class ErrorStateKalman {
+class ImufilterEskf {
 public:
-  using Params = ErrorStateKalmanParams<Scalar>;
-  using Mode = EskfMode;
-  using Robust = detail::RobustEskf<Scalar>;
-  /// N×4 quaternions (w, x, y, z), one row per sample.
-  using Quaternions = Eigen::Matrix<Scalar, Eigen::Dynamic, 4, Eigen::RowMajor>;
+  using ScalarType = Scalar;
+  using Params = ImufilterEskfParams<Scalar>;
+  using Batch = OrientationBatch<Scalar>;
 
-  /// The imufilter mode's whole state, plain data. The error covariance is
+  /// The whole state, plain data. The error covariance is
   /// kept in the form step 11 of docs/eskf.md rebuilds it in: per axis i the
   /// diagonal entries (i,i), (i+3,i+3), (i+6,i+6) and the cross term (i,i+3);
   /// every other entry of the 9×9 matrix is zero, exactly.
-  struct ImufilterState {
+  struct State {
     Quat<Scalar> orientationNed = Quat<Scalar>::Identity();  ///< body -> NED (MATLAB's frame quaternion)
     Vec3<Scalar> gyroOffset = Vec3<Scalar>::Zero();          ///< rad/s, body frame
     Vec3<Scalar> linearAcceleration = Vec3<Scalar>::Zero();  ///< m/s², body frame, MATLAB's sign
@@ -147,26 +120,14 @@ public:
     Vec3<Scalar> qwGyroOffset = Vec3<Scalar>::Zero();        ///< Qw(i+3,i+3), (rad/s)²
     Vec3<Scalar> qwCross = Vec3<Scalar>::Zero();             ///< Qw(i,i+3) = Qw(i+3,i), rad²/s
     Vec3<Scalar> qwLinearAcceleration = Vec3<Scalar>::Zero();  ///< Qw(i+6,i+6), (m/s²)²
+    Vec3<Scalar> angularVelocity = Vec3<Scalar>::Zero();  ///< rad/s, gyro minus the offset used in the last step
+    std::uint64_t skippedSamples = 0;  ///< unusable samples since construction / reset
     bool initialised = false;
   };
 
-  /// Everything needed to continue a run: both modes' states and the skip counter.
-  struct State {
-    ImufilterState imufilter;
-    typename Robust::State robust;
-    Vec3<Scalar> angularVelocity = Vec3<Scalar>::Zero();  ///< rad/s, gyro minus the offset used in the last step
-    std::uint64_t skippedSamples = 0;
-  };
-
-  /// Orientation (body -> global, z up) and up axis (body frame) of a batch.
-  struct Batch {
-    Quaternions quaternions;  ///< N×4, (w, x, y, z); NaN rows before the filter could start
-    Samples3<Scalar> up;      ///< N×3 unit up axis in the body frame; NaN rows likewise
-  };
-
-  /// sampleTime: seconds between samples (finite, > 0). Checks params once.
-  ErrorStateKalman(const Params& params, Scalar sampleTime)
-      : params_(checked(params, sampleTime)), ts_(sampleTime), robust_(params.robust, sampleTime) {
+  /// sampleTime: seconds between samples (finite, > 0). Checks params once and
+  /// derives the constant parts of the covariances (docs/eskf.md steps 11-12).
+  ImufilterEskf(const Params& params, Scalar sampleTime) : params_(checked(params, sampleTime)), ts_(sampleTime) {
     const Scalar ts2 = ts_ * ts_;
     qv_ = params_.accelerometerNoise + params_.linearAccelerationNoise +
           ts2 * (params_.gyroscopeDriftNoise + params_.gyroscopeNoise);
@@ -176,22 +137,18 @@ public:
   }
 
   /// Construct from a sample rate in Hz (finite, > 0).
-  static ErrorStateKalman withRate(const Params& params, Scalar rateHz) {
-    IMUJOINT_CHECK(std::isfinite(rateHz) && rateHz > Scalar(0), "ErrorStateKalman: sample rate = ", rateHz,
-                   " Hz, expected a finite rate > 0");
-    return ErrorStateKalman(params, Scalar(1) / rateHz);
+  static ImufilterEskf withRate(const Params& params, Scalar rateHz) {
+    detail::checkSampleRate(rateHz, "ImufilterEskf");
+    return ImufilterEskf(params, Scalar(1) / rateHz);
   }
 
-  /// Back to "not started": the next finite sample initialises the tilt.
+  /// Back to "not started": the next usable sample initialises the tilt.
   /// The skip counter is cleared too.
   void reset() {
-    imu_ = ImufilterState{};
+    imu_ = State{};
     imu_.qwOrientation.setConstant(params_.initialOrientationVariance);
     imu_.qwGyroOffset.setConstant(params_.initialGyroOffsetVariance);
     imu_.qwLinearAcceleration.setConstant(params_.initialLinearAccelerationVariance);
-    robust_.reset();
-    rate_.setZero();
-    skipped_ = 0;
   }
 
   /// One sample: gyro (rad/s) and accelerometer (m/s², physical sign), body frame.
@@ -202,25 +159,12 @@ public:
     EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DA, 3)
     const Vec3<Scalar> g = gyro.template cast<Scalar>();
     const Vec3<Scalar> a = acc.template cast<Scalar>();
-    if (IMUJOINT_UNLIKELY(!(g.allFinite() && a.allFinite()))) {
-      ++skipped_;
+    if (IMUJOINT_UNLIKELY(!detail::usableImuSample(g, a) || (!imu_.initialised && !(a.squaredNorm() > Scalar(0))))) {
+      ++imu_.skippedSamples;
       return false;
     }
-    if (params_.mode == Mode::Imufilter) {
-      if (IMUJOINT_UNLIKELY(!imu_.initialised) && !(a.squaredNorm() > Scalar(0))) {
-        ++skipped_;
-        return false;
-      }
-      rate_ = g - imu_.gyroOffset;
-      imufilterStep(g, a);
-    } else {
-      if (IMUJOINT_UNLIKELY(!robust_.initialised()) && !(a.squaredNorm() > Scalar(0))) {
-        ++skipped_;
-        return false;
-      }
-      rate_ = g - robust_.gyroBias();
-      robust_.update(g, a);
-    }
+    imu_.angularVelocity = g - imu_.gyroOffset;
+    step(g, a);
     return true;
   }
 
@@ -228,72 +172,40 @@ public:
   /// state, and returns every sample's orientation and up axis.
   template <class DG, class DA>
   Batch batch(const Eigen::MatrixBase<DG>& gyro, const Eigen::MatrixBase<DA>& acc) {
-    detail::checkCols(gyro, 3, "ErrorStateKalman::batch: gyro");
-    detail::checkCols(acc, 3, "ErrorStateKalman::batch: acc");
-    IMUJOINT_CHECK(gyro.rows() == acc.rows(), "ErrorStateKalman::batch: gyro has ", gyro.rows(),
-                   " samples but acc has ", acc.rows(), "; expected the same number");
-    const Eigen::Index n = gyro.rows();
-    Batch out;
-    out.quaternions.resize(n, 4);
-    out.up.resize(n, 3);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Vec3<Scalar> g = gyro.row(i).transpose().template cast<Scalar>();
-      const Vec3<Scalar> a = acc.row(i).transpose().template cast<Scalar>();
-      update(g, a);
-      if (initialised()) {
-        const Quat<Scalar> q = orientation();
-        out.quaternions.row(i) << q.w(), q.x(), q.y(), q.z();
-        out.up.row(i) = up().transpose();
-      } else {
-        out.quaternions.row(i).setConstant(std::numeric_limits<Scalar>::quiet_NaN());
-        out.up.row(i).setConstant(std::numeric_limits<Scalar>::quiet_NaN());
-      }
-    }
-    return out;
+    return detail::runBatch(*this, gyro, acc, "ImufilterEskf::batch");
   }
 
   /// Orientation body -> global (z up); identity before the first sample.
   Quat<Scalar> orientation() const {
-    if (params_.mode == Mode::Robust) return robust_.orientation();
     // NED -> ENU: (x, y, z) -> (y, x, -z), the half turn about (1, 1, 0)/√2.
     const Scalar h = Scalar(0.70710678118654752440);
-    const Quat<Scalar>& q = imu_.orientationNed;
     const Quat<Scalar> nedToEnu(Scalar(0), h, h, Scalar(0));
-    return imu_.initialised ? Quat<Scalar>(nedToEnu * q) : Quat<Scalar>::Identity();
+    return imu_.initialised ? Quat<Scalar>(nedToEnu * imu_.orientationNed) : Quat<Scalar>::Identity();
   }
   /// The same rotation as a matrix (body -> global).
   Mat3<Scalar> matrix() const { return orientation().toRotationMatrix(); }
-  /// Unit "up" axis (global z) in the body frame.
+  /// Unit "up" axis (global z) in the body frame; +z before the first sample.
   Vec3<Scalar> up() const {
-    if (params_.mode == Mode::Robust) return robust_.up();
-    // Before the first sample the orientation is the identity, whose up is +z.
     return imu_.initialised ? Vec3<Scalar>(-downBody(imu_.orientationNed)) : Vec3<Scalar>::UnitZ();
   }
   /// Gyroscope-offset estimate, rad/s, body frame (subtracted from the gyro).
-  Vec3<Scalar> gyroOffset() const {
-    return params_.mode == Mode::Robust ? robust_.gyroBias() : imu_.gyroOffset;
-  }
+  Vec3<Scalar> gyroOffset() const { return imu_.gyroOffset; }
   /// Angular velocity of the last used sample, rad/s, body frame: the gyro minus
   /// the offset estimate that sample was integrated with (eskf.md step 13).
-  Vec3<Scalar> angularVelocity() const { return rate_; }
+  Vec3<Scalar> angularVelocity() const { return imu_.angularVelocity; }
   /// True once a usable sample has started the filter.
-  bool initialised() const { return params_.mode == Mode::Robust ? robust_.initialised() : imu_.initialised; }
-  /// Samples skipped since construction / reset (non-finite, or zero first accelerometer).
-  std::uint64_t skippedSamples() const { return skipped_; }
+  bool initialised() const { return imu_.initialised; }
+  /// Samples skipped since construction / reset (unusable, or zero first accelerometer).
+  std::uint64_t skippedSamples() const { return imu_.skippedSamples; }
 
-  State state() const { return State{imu_, robust_.state(), rate_, skipped_}; }
-  void setState(const State& s) {
-    imu_ = s.imufilter;
-    robust_.setState(s.robust);
-    rate_ = s.angularVelocity;
-    skipped_ = s.skippedSamples;
-  }
+  const State& state() const { return imu_; }
+  void setState(const State& s) { imu_ = s; }
   const Params& params() const { return params_; }
   Scalar sampleTime() const { return ts_; }
 
 private:
   static const Params& checked(const Params& p, Scalar ts) {
-    detail::checkSampleTime(ts, "ErrorStateKalman: sample time");
+    detail::checkSampleTime(ts, "ImufilterEskf: sample time");
     p.validate();
     return p;
   }
@@ -329,7 +241,7 @@ private:
   /// One step of docs/eskf.md (steps 1-12), exploiting that Qw couples only
   /// axis i with i+3: Qw·Hᵀ is three 3×3 blocks, diag(α)·Aᵀ, diag(β)·Aᵀ and
   /// diag(Qw_lin), and only diag(P) is needed for the next Qw (step 11).
-  void imufilterStep(const Vec3<Scalar>& gyro, const Vec3<Scalar>& accPhysical) {
+  void step(const Vec3<Scalar>& gyro, const Vec3<Scalar>& accPhysical) {
     const Vec3<Scalar> accMatlab = -accPhysical;  // MATLAB's sign: +9.81 along "down" at rest
     if (IMUJOINT_UNLIKELY(!imu_.initialised)) {      // step 1
       imu_.orientationNed = tiltQuaternion(accMatlab);
@@ -387,35 +299,23 @@ private:
   Scalar qv_ = Scalar(0);
   Scalar attitudeGrowth_ = Scalar(0);
   Scalar decay2_ = Scalar(0);
-  ImufilterState imu_;
-  Robust robust_;
-  Vec3<Scalar> rate_ = Vec3<Scalar>::Zero();
-  std::uint64_t skipped_ = 0;
+  State imu_;
 };
 
-using ErrorStateKalmanf = ErrorStateKalman<float>;
-using ErrorStateKalmand = ErrorStateKalman<double>;
-
-/// Windows for imufilterParamsFromWindows, as row ranges of one recording.
-struct ImufilterWindows {
-  Eigen::Index stationaryStart = 0;   ///< first row of the stationary calibration window (Nc / Ns)
-  Eigen::Index stationaryLength = 0;  ///< its length, >= 2 rows
-  Eigen::Index cyclingStart = 0;      ///< first row of the cycling part
-  Eigen::Index cyclingLength = 0;     ///< its length, >= 2 rows
-};
+using ImufilterEskff = ImufilterEskf<float>;
+using ImufilterEskfd = ImufilterEskf<double>;
 
 /// The paper's noise settings for imufilter mode (§2.2, §3.4): every variance
 /// is the LARGEST per-axis variance (MATLAB var, N-1) of a window:
 /// accelerometerNoise from the stationary accelerometer (m/s²), gyroscopeNoise
 /// from the stationary gyroscope (rad/s), linearAccelerationNoise from the
 /// accelerometer over the cycling part; gyroscopeDriftNoise = 2e-9,
-/// linearAccelerationDecay = 0.25. Other fields are taken from `base`;
-/// mode is set to Imufilter.
+/// linearAccelerationDecay = 0.25. Other fields are taken from `base`.
 template <class DG, class DA, class DC>
-ErrorStateKalmanParams<typename DG::Scalar> imufilterParamsFromWindows(
+ImufilterEskfParams<typename DG::Scalar> imufilterParamsFromWindows(
     const Eigen::MatrixBase<DG>& gyroStationary, const Eigen::MatrixBase<DA>& accStationary,
     const Eigen::MatrixBase<DC>& accCycling,
-    ErrorStateKalmanParams<typename DG::Scalar> base = ErrorStateKalmanParams<typename DG::Scalar>{}) {
+    ImufilterEskfParams<typename DG::Scalar> base = ImufilterEskfParams<typename DG::Scalar>{}) {
   using Scalar = typename DG::Scalar;
   detail::checkRows(gyroStationary, 2, "imufilterParamsFromWindows: stationary gyro window");
   detail::checkRows(accStationary, 2, "imufilterParamsFromWindows: stationary accelerometer window");
@@ -423,33 +323,31 @@ ErrorStateKalmanParams<typename DG::Scalar> imufilterParamsFromWindows(
   detail::checkFinite(gyroStationary, "imufilterParamsFromWindows: stationary gyro window");
   detail::checkFinite(accStationary, "imufilterParamsFromWindows: stationary accelerometer window");
   detail::checkFinite(accCycling, "imufilterParamsFromWindows: cycling accelerometer window");
-  base.mode = EskfMode::Imufilter;
-  base.gyroscopeNoise = windowVariance(gyroStationary, 0, gyroStationary.rows()).maxCoeff();
-  base.accelerometerNoise =
-      static_cast<Scalar>(windowVariance(accStationary, 0, accStationary.rows()).maxCoeff());
-  base.linearAccelerationNoise = static_cast<Scalar>(windowVariance(accCycling, 0, accCycling.rows()).maxCoeff());
+  base.gyroscopeNoise = maxAxisVariance(gyroStationary, 0, gyroStationary.rows());
+  base.accelerometerNoise = static_cast<Scalar>(maxAxisVariance(accStationary, 0, accStationary.rows()));
+  base.linearAccelerationNoise = static_cast<Scalar>(maxAxisVariance(accCycling, 0, accCycling.rows()));
   base.gyroscopeDriftNoise = Scalar(2e-9);
   base.linearAccelerationDecay = Scalar(0.25);
   base.validate();
   return base;
 }
 
-/// The same from one recording (N×3 gyro and acc) and row windows.
+/// The same from one recording (N×3 gyro and acc) and two row windows: the
+/// stationary calibration window (Nc / Ns) and the cycling part.
 template <class DG, class DA>
-ErrorStateKalmanParams<typename DG::Scalar> imufilterParamsFromWindows(
-    const Eigen::MatrixBase<DG>& gyro, const Eigen::MatrixBase<DA>& acc, const ImufilterWindows& w,
-    ErrorStateKalmanParams<typename DG::Scalar> base = ErrorStateKalmanParams<typename DG::Scalar>{}) {
+ImufilterEskfParams<typename DG::Scalar> imufilterParamsFromWindows(
+    const Eigen::MatrixBase<DG>& gyro, const Eigen::MatrixBase<DA>& acc, const Window& stationary,
+    const Window& cycling, ImufilterEskfParams<typename DG::Scalar> base = ImufilterEskfParams<typename DG::Scalar>{}) {
   detail::checkCols(gyro, 3, "imufilterParamsFromWindows: gyro");
   detail::checkCols(acc, 3, "imufilterParamsFromWindows: acc");
-  IMUJOINT_CHECK(w.stationaryLength >= 2 && w.cyclingLength >= 2,
-                 "imufilterParamsFromWindows: window lengths ", w.stationaryLength, " and ", w.cyclingLength,
-                 ", expected >= 2 samples each");
-  detail::checkWindow(gyro, w.stationaryStart, w.stationaryLength, "imufilterParamsFromWindows: stationary gyro");
-  detail::checkWindow(acc, w.stationaryStart, w.stationaryLength, "imufilterParamsFromWindows: stationary acc");
-  detail::checkWindow(acc, w.cyclingStart, w.cyclingLength, "imufilterParamsFromWindows: cycling acc");
-  return imufilterParamsFromWindows(gyro.middleRows(w.stationaryStart, w.stationaryLength),
-                                    acc.middleRows(w.stationaryStart, w.stationaryLength),
-                                    acc.middleRows(w.cyclingStart, w.cyclingLength), base);
+  IMUJOINT_CHECK(stationary.length >= 2 && cycling.length >= 2, "imufilterParamsFromWindows: window lengths ",
+                 stationary.length, " and ", cycling.length, ", expected >= 2 samples each");
+  detail::checkWindow(gyro, stationary.start, stationary.length, "imufilterParamsFromWindows: stationary gyro");
+  detail::checkWindow(acc, stationary.start, stationary.length, "imufilterParamsFromWindows: stationary acc");
+  detail::checkWindow(acc, cycling.start, cycling.length, "imufilterParamsFromWindows: cycling acc");
+  return imufilterParamsFromWindows(gyro.middleRows(stationary.start, stationary.length),
+                                    acc.middleRows(stationary.start, stationary.length),
+                                    acc.middleRows(cycling.start, cycling.length), base);
 }
 
 }  // namespace imujoint

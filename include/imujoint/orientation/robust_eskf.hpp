@@ -1,18 +1,13 @@
 #pragma once
 /// \file
-/// The algorithm behind ErrorStateKalman's `robust` mode (namespace detail:
-/// users reach it through ErrorStateKalman<S> with Mode::Robust).
-///
-/// INTERFACE CONTRACT (ErrorStateKalman depends on exactly this; keep it):
-///   RobustEskfParams<S>            every field documented with unit and default; validate() throws imujoint::Error
-///   RobustEskf<S>(params, ts)      checks params and ts once; derives coefficients from ts
-///   reset()                        back to "not initialised"; next update() initialises from its accelerometer sample
-///   update(gyro rad/s, acc m/s²)   hot path, no allocation/exceptions; inputs are finite (the caller skips non-finite)
-///   orientation()                  body -> global quaternion, global z up; heading arbitrary (body x to "north" at start)
-///   up()                           unit "up" axis in the body frame
-///   gyroBias()                     rad/s, the current gyro offset estimate
-///   initialised()
-///   state() / setState(State)      the whole state, plain data
+/// RobustEskf<S>: our own robust 6D orientation filter (gyroscope +
+/// accelerometer), the default mode of ErrorStateKalman. Same interface and
+/// frames as ImufilterEskf: inputs in the body frame (gyro rad/s, accelerometer
+/// m/s² with the physical sign); orientation() body -> global with z up, heading
+/// arbitrary (body x to "north" at the first sample); up() the global z axis in
+/// the body frame. Unusable samples (non-finite or beyond the physical limits of
+/// orientation_batch.hpp) and a zero first accelerometer sample are skipped,
+/// leave the state exactly as it was, and are counted.
 ///
 /// Design (docs/robust-eskf.md has the equations and the evidence):
 ///  1. Strapdown: the gyro, less its offset, is integrated into q_I: body -> a
@@ -45,11 +40,15 @@
 #include <algorithm>
 #include <cmath>
 
+#include <cstdint>
+
 #include "imujoint/core/checks.hpp"
 #include "imujoint/core/rotation.hpp"
 #include "imujoint/core/types.hpp"
+#include "imujoint/orientation/orientation_batch.hpp"
 
-namespace imujoint::detail {
+namespace imujoint {
+namespace detail {
 
 /// The smallest rotation taking the unit vector u to +z. Its axis u x z is
 /// horizontal, so it adds no heading: [sqrt((1+u_z)/2), (u_y, -u_x, 0)/(2w)];
@@ -70,6 +69,10 @@ inline void renormalise(Quat<Scalar>& q) {
   q.coeffs() *= (Scalar(3) - q.squaredNorm()) / Scalar(2);
 }
 
+}  // namespace detail
+
+/// Parameters of RobustEskf; every time constant in seconds, so the same values
+/// hold at any sample rate.
 template <class Scalar>
 struct RobustEskfParams {
   /// [s] time constant of the gravity reference in motion while not turning: the sum of its three
@@ -123,7 +126,10 @@ private:
 template <class Scalar>
 class RobustEskf {
 public:
+  using ScalarType = Scalar;
   using Params = RobustEskfParams<Scalar>;
+  using Batch = OrientationBatch<Scalar>;
+  /// The whole state, plain data.
   struct State {
     Quat<Scalar> qI = Quat<Scalar>::Identity();     ///< body -> quasi-inertial frame I
     Quat<Scalar> qE = Quat<Scalar>::Identity();     ///< I -> global: the tilt correction
@@ -141,13 +147,17 @@ public:
     Vec3<Scalar> restAcc = Vec3<Scalar>::Zero();    ///< low-passed accelerometer, m/s²
     Scalar restTime = Scalar(0);                    ///< [s] time both deviations stayed below threshold
     Scalar motionTime = Scalar(0);                  ///< [s] time in motion (with a reference) since the last rest
+    Vec3<Scalar> angularVelocity = Vec3<Scalar>::Zero();  ///< rad/s, gyro minus the offset used in the last step
+    std::uint64_t skippedSamples = 0;               ///< unusable samples since construction / reset
     bool rest = false;
     bool initialised = false;
   };
 
+  /// ts: seconds between samples (finite, > 0). Checks params once and derives
+  /// every coefficient from ts.
   RobustEskf(const Params& params, Scalar ts) : params_(params), ts_(ts) {
     params_.validate();
-    checkSampleTime(ts, "RobustEskf: sample time");
+    detail::checkSampleTime(ts, "RobustEskf: sample time");
     // Scalar Kalman filter of the reference: variance += q0·ts·(1 + |w|/rateRef) per sample, gain
     // k = P/(P + r). Only the ratio r/q0 matters (q0 = 1): with a constant q the steady gain is
     // k ≈ ts·sqrt(q0/(r·ts)), so r = tauStage²/ts makes each stage a first-order low-pass of time
@@ -161,14 +171,70 @@ public:
     kBiasRest_ = Scalar(1) - std::exp(-ts / params_.tauBiasRest);
   }
 
+  /// Construct from a sample rate in Hz (finite, > 0).
+  static RobustEskf withRate(const Params& params, Scalar rateHz) {
+    detail::checkSampleRate(rateHz, "RobustEskf");
+    return RobustEskf(params, Scalar(1) / rateHz);
+  }
+
+  /// Back to "not started" (the skip counter is cleared too); the next usable
+  /// sample initialises the tilt from its accelerometer reading.
   void reset() { state_ = State{}; }
 
-  void update(const Vec3<Scalar>& gyro, const Vec3<Scalar>& acc) {
+  /// One sample: gyro (rad/s) and accelerometer (m/s², physical sign), body frame.
+  /// Returns false (and counts it) when the sample was skipped.
+  template <class DG, class DA>
+  bool update(const Eigen::MatrixBase<DG>& gyroIn, const Eigen::MatrixBase<DA>& accIn) {
+    EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DG, 3)
+    EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(DA, 3)
+    const Vec3<Scalar> gyro = gyroIn.template cast<Scalar>();
+    const Vec3<Scalar> acc = accIn.template cast<Scalar>();
     State& s = state_;
-    if (!s.initialised) {
-      initialise(gyro, acc);
-      return;
+    if (IMUJOINT_UNLIKELY(!detail::usableImuSample(gyro, acc) || (!s.initialised && !(acc.squaredNorm() > Scalar(0))))) {
+      ++s.skippedSamples;
+      return false;
     }
+    s.angularVelocity = gyro - gyroOffset();
+    if (IMUJOINT_UNLIKELY(!s.initialised)) {
+      initialise(gyro, acc);
+      return true;
+    }
+    step(gyro, acc);
+    return true;
+  }
+
+  /// Runs update() on every row of N×3 gyro and acc (same N) from the current
+  /// state, and returns every sample's orientation and up axis.
+  template <class DG, class DA>
+  Batch batch(const Eigen::MatrixBase<DG>& gyro, const Eigen::MatrixBase<DA>& acc) {
+    return detail::runBatch(*this, gyro, acc, "RobustEskf::batch");
+  }
+
+  /// Orientation body -> global (z up); identity before the first sample.
+  Quat<Scalar> orientation() const { return state_.qE * state_.qI; }
+  /// The same rotation as a matrix (body -> global).
+  Mat3<Scalar> matrix() const { return orientation().toRotationMatrix(); }
+  /// Unit "up" axis (global z) in the body frame; +z before the first sample.
+  Vec3<Scalar> up() const { return orientation().conjugate() * Vec3<Scalar>::UnitZ(); }
+  /// The gyro offset used now, rad/s, body frame: the rest estimate plus the drift seen in motion.
+  Vec3<Scalar> gyroOffset() const { return state_.gyroBias + state_.motionDrift; }
+  /// Angular velocity of the last used sample, rad/s: the gyro minus the offset it was integrated with.
+  Vec3<Scalar> angularVelocity() const { return state_.angularVelocity; }
+  /// True once a usable sample has started the filter.
+  bool initialised() const { return state_.initialised; }
+  /// True while rest is detected (the offset is then being measured).
+  bool rest() const { return state_.rest; }
+  /// Samples skipped since construction / reset (unusable, or zero first accelerometer).
+  std::uint64_t skippedSamples() const { return state_.skippedSamples; }
+  const State& state() const { return state_; }
+  void setState(const State& s) { state_ = s; }
+  const Params& params() const { return params_; }
+  Scalar sampleTime() const { return ts_; }
+
+private:
+  /// One step of the design above on a usable sample of an initialised filter.
+  void step(const Vec3<Scalar>& gyro, const Vec3<Scalar>& acc) {
+    State& s = state_;
     // 1. strapdown, body frame increment. The two-sample coning term θ_prev × θ / 12 is the second-order
     // part of the rotation vector when the rate's axis changes within the sample (the Bortz equation with
     // the rate linear between samples; no constant to tune). It matters at low rates and fast turns.
@@ -176,7 +242,7 @@ public:
     const Vec3<Scalar> inc = rate * ts_;
     s.qI = s.qI * expQuaternion(inc + s.prevInc.cross(inc) / Scalar(12));
     s.prevInc = inc;
-    renormalise(s.qI);
+    detail::renormalise(s.qI);
 
     // 2. gravity reference in I: Kalman gain from the gyro error model, three equal stages
     s.refVariance += ts_ * (Scalar(1) + rate.norm() * invRateRef_);
@@ -197,9 +263,9 @@ public:
     const Vec3<Scalar> up = s.qE * s.gravityI;
     const Scalar upNorm = up.norm();
     if (upNorm > Scalar(1e-3)) {
-      const Quat<Scalar> corr = tiltToUp<Scalar>(up / upNorm);
+      const Quat<Scalar> corr = detail::tiltToUp<Scalar>(up / upNorm);
       s.qE = corr * s.qE;
-      renormalise(s.qE);
+      detail::renormalise(s.qE);
 
       // 4a. motion drift: the correction, seen as a missing body-frame rotation, integrated (the PI loop's
       // I part). corr = [w, v], v = half the (global, horizontal) rotation vector; taken into I, then to the
@@ -235,23 +301,13 @@ public:
     }
   }
 
-  Quat<Scalar> orientation() const { return state_.qE * state_.qI; }
-  Vec3<Scalar> up() const { return orientation().conjugate() * Vec3<Scalar>::UnitZ(); }
-  /// The offset used now: the rest estimate plus the drift seen in motion.
-  Vec3<Scalar> gyroBias() const { return state_.gyroBias + state_.motionDrift; }
-  bool initialised() const { return state_.initialised; }
-  /// True while rest is detected (the offset is then being measured).
-  bool rest() const { return state_.rest; }
-  const State& state() const { return state_; }
-  void setState(const State& s) { state_ = s; }
-  const Params& params() const { return params_; }
-
-private:
   void initialise(const Vec3<Scalar>& gyro, const Vec3<Scalar>& acc) {
     State& s = state_;
+    const std::uint64_t skipped = s.skippedSamples;
     s = State{};
+    s.skippedSamples = skipped;
     const Scalar n = acc.norm();
-    s.qI = n > Scalar(0) ? tiltToUp<Scalar>(acc / n) : Quat<Scalar>::Identity();
+    s.qI = n > Scalar(0) ? detail::tiltToUp<Scalar>(acc / n) : Quat<Scalar>::Identity();
     s.stage1 = s.stage2 = s.gravityI = s.qI * acc;
     s.rot1 = s.rot2 = s.rot3 = s.qI.toRotationMatrix();
     s.refVariance = Scalar(1e6) * ts_;  // no prior: the first samples set the reference
@@ -266,4 +322,7 @@ private:
   State state_;
 };
 
-}  // namespace imujoint::detail
+using RobustEskff = RobustEskf<float>;
+using RobustEskfd = RobustEskf<double>;
+
+}  // namespace imujoint

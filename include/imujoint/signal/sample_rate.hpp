@@ -1,0 +1,29 @@
+#pragma once
+/// \file
+/// The sample rate of a recording from its timestamps: the median step, so
+/// that jitter and the odd dropped or repeated sample do not move it.
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/types.hpp"
+
+namespace imujoint {
+
+/// Sample rate (Hz) from the median step of strictly increasing times t (s),
+/// as readOrientCsv returns them; `name` (e.g. the file) goes into the error.
+inline double medianSampleRate(const Series<double>& t, const std::string& name) {
+  IMUJOINT_CHECK(t.size() >= 2, name, ": ", t.size(), " sample(s); expected at least 2 to derive the rate from t_s");
+  std::vector<double> steps(static_cast<std::size_t>(t.size() - 1));
+  for (Eigen::Index i = 1; i < t.size(); ++i) steps[static_cast<std::size_t>(i - 1)] = t(i) - t(i - 1);
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+  const double dt = steps[steps.size() / 2];
+  IMUJOINT_CHECK(std::isfinite(dt) && dt > 0, name, ": median time step of t_s = ", dt,
+                 " s; expected finite, strictly increasing times");
+  return 1.0 / dt;
+}
+
+}  // namespace imujoint
