@@ -1,6 +1,6 @@
 // evaluate_broad DIR: runs every orientation method of imujoint on every BROAD
 // trial CSV in DIR (columns t_s, gyr_*, acc_*, opt_q*, movement; see
-// shared/data/broad/README.md and docs/eskf-evaluation.md) and prints a
+// docs/eskf-evaluation.md; BROAD: Laidig et al., Data 6(7):72, 2021) and prints a
 // markdown table of the inclination RMSE (deg) per trial and method, with
 // VQF's published-here figure beside ours.
 //
@@ -26,7 +26,7 @@ using namespace imujoint;
 double inclinationRmse(const Samples3<double>& up, const Eigen::MatrixXd& truth) { return inclinationRmseDeg(up, truth); }
 
 // VQF (6D, default parameters) on the five shared trials, measured on this
-// machine (shared/data/broad/README.md), keyed by the trial number.
+// machine with VQF's own implementation, keyed by the trial number.
 const std::map<std::string, double> kVqf = {{"02", 0.43}, {"07", 1.02}, {"11", 0.42}, {"16", 0.54}, {"25", 0.38}};
 constexpr double kVqfMean = 0.56;
 

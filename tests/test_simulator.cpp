@@ -485,7 +485,7 @@ TEST_CASE("alignment recording: still holds, three distinct orientations, and eq
       for (std::size_t b = 0; b < a; ++b) {
         CHECK(Eigen::AngleAxisd(Mat3<double>(imuHeld[a].transpose() * imuHeld[b])).angle() > 20.0 * kRadPerDeg);
       }
-      // paper-pipeline.md §5: R_miss·(O_ref[0]⁻¹·O_ref[s])·R_miss⁻¹ = O_gyro[s] with R_miss = M.
+      // docs/pipeline.md §5: R_miss·(O_ref[0]⁻¹·O_ref[s])·R_miss⁻¹ = O_gyro[s] with R_miss = M.
       const Mat3<double> oRef = refHeld[0].transpose() * refHeld[a];
       const Mat3<double> oGyro = imuHeld[0].transpose() * imuHeld[a];
       IMUJOINT_CHECK_NEAR(Mat3<double>(body.m * oRef * body.m.transpose()), oGyro, 1e-4);

@@ -1,4 +1,4 @@
-// imujoint: joint angles from two body-worn IMUs (see docs/ and design.md).
+// imujoint: joint angles from two body-worn IMUs (see docs/architecture.md).
 #include <exception>
 #include <iostream>
 

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Calibration helpers (paper §2.2, §3.4; paper-pipeline.md §2): window means
+/// Calibration helpers (paper §2.2, §3.4; docs/pipeline.md §2): window means
 /// (gyro offset, initial gravity) and per-axis variances (Kalman noise tuning),
 /// the least-variance window Nc and the last stable window Ns before motion.
 #include <algorithm>

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// MetaBase CSV (MetaMotion export), one file per sensor (paper-pipeline.md §1):
+/// MetaBase CSV (MetaMotion export), one file per sensor (docs/pipeline.md §1):
 ///
 ///     epoc (ms),timestamp (+0200),elapsed (s),x-axis (g),y-axis (g),z-axis (g)
 ///     1673511300123,2023-01-12T10:15:00.123,0.000,0.012,-0.998,0.045

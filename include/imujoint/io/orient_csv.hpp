@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// CSV input/output of `imujoint orient` (design.md):
+/// CSV input/output of `imujoint orient` (docs/file-formats.md):
 ///  - input: a header naming at least `t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z`
 ///    (any order, other columns ignored; rad/s and m/s², physical sign);
 ///    lines starting with `#` (and blank lines) are comments; `nan`, `inf` or an

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// `reference.csv` of a session directory (design.md): optical rigid-body rotation
+/// `reference.csv` of a session directory (docs/file-formats.md): optical rigid-body rotation
 /// matrices (body → lab, row-major) of thigh and shank and the pedal marker (m, lab
 /// x forward, z up, crank axis along y), one row per optical frame:
 ///

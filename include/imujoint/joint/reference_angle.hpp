@@ -21,7 +21,7 @@ inline Scalar relativeRotationAngle(const Mat3<Scalar>& r1, const Mat3<Scalar>& 
   return rotationAngle(conn, formula);
 }
 
-/// Reference knee angle π - θ (paper-pipeline.md §5; "180° - θ"), θ of eqs. 8-10.
+/// Reference knee angle π - θ (docs/pipeline.md §5; "180° - θ"), θ of eqs. 8-10.
 template <class Scalar>
 inline Scalar referenceKneeAngle(const Mat3<Scalar>& thigh, const Mat3<Scalar>& shank,
                                  AngleFormula formula = AngleFormula::Robust) {

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// First-degree detrending of the tracked gravity components (paper §2.2,
-/// paper-pipeline.md §3, method 1): remove the least-squares straight line over
+/// docs/pipeline.md §3, method 1): remove the least-squares straight line over
 /// the sample index, then shift back so that the start level is unchanged.
 #include <Eigen/Core>
 
@@ -9,7 +9,7 @@
 
 namespace imujoint {
 
-/// Default number of leading samples whose mean the detrend keeps (paper-pipeline.md §3).
+/// Default number of leading samples whose mean the detrend keeps (docs/pipeline.md §3).
 inline constexpr Eigen::Index kDetrendLevelSamples = 200;
 
 /// Detrends every column of an N×k series x[n], n = 0..N-1 (N >= 2).

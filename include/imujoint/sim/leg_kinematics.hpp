@@ -3,7 +3,7 @@
 /// Two-link leg closing on the pedal: the simulator's kinematic model of the right leg
 /// of a cyclist, as a function of the crank angle only (docs/simulator.md).
 ///
-/// Lab frame (design.md): x forward, z up, crank axis along y (y to the rider's left,
+/// Lab frame (docs/file-formats.md): x forward, z up, crank axis along y (y to the rider's left,
 /// so the right leg sits at negative y). Crank angle ψ in the pedal-marker convention of
 /// the paper (eq. 16): ψ = atan2(x − x0, z − z0), 0 = pedal at the top, 90° = forward;
 /// pedalling forward makes ψ increase.

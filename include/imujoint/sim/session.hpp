@@ -48,7 +48,7 @@ struct Recording {
 /// What was drawn for one IMU.
 struct ImuTruth {
   Mat3<double> mounting = Mat3<double>::Identity();      ///< R_imu = R_segment·mounting
-  Mat3<double> misalignment = Mat3<double>::Identity();  ///< M: R_rb = R_imu·M (R_miss of paper-pipeline.md §5)
+  Mat3<double> misalignment = Mat3<double>::Identity();  ///< M: R_rb = R_imu·M (R_miss of docs/pipeline.md §5)
   double misalignmentDeg = 0.0;                          ///< rotation angle of M
   Vec3<double> gyroOffset = Vec3<double>::Zero();        ///< [rad/s] constant offset (the bias walk starts here)
   Vec3<double> gyroScale = Vec3<double>::Ones();         ///< [1] per-axis gain

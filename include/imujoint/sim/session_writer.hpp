@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Writes a simulated Session as a session directory (design.md, docs/simulator.md):
+/// Writes a simulated Session as a session directory (docs/file-formats.md, docs/simulator.md):
 ///
 ///     DIR/thigh_acc.csv thigh_gyro.csv shank_acc.csv shank_gyro.csv   MetaBase
 ///     DIR/reference.csv                                               optical reference
