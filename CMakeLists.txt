@@ -6,6 +6,8 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 CONFIG REQUIRED)
+# std::thread in the brute-force misalignment search (alignment/misalignment_search.hpp).
+find_package(Threads REQUIRED)
 if(Eigen3_VERSION VERSION_LESS 3.4)
   message(FATAL_ERROR "imujoint needs Eigen >= 3.4, found ${Eigen3_VERSION}")
 endif()
@@ -16,7 +18,7 @@ target_include_directories(imujoint INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(imujoint INTERFACE cxx_std_17)
-target_link_libraries(imujoint INTERFACE Eigen3::Eigen)
+target_link_libraries(imujoint INTERFACE Eigen3::Eigen Threads::Threads)
 
 # ---- install ---------------------------------------------------------------
 set(IMUJOINT_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/imujoint)

@@ -1,0 +1,239 @@
+#pragma once
+/// \file
+/// The held states of an alignment recording (paper §2.4): find the stationary holds in the
+/// gyroscope, integrate the gyro between them (SORA, eqs. 5–7) and average the optical frames
+/// inside them, giving A[s] (IMU) and B[s] (optical, eq. 11) for MisalignmentSearch.
+///
+/// The protocol this expects (the paper's, and the simulator's AlignmentMotion): the recording
+/// starts still (state 0), then the rigid body with its IMU is turned into further orientations and
+/// held still in each for a few seconds. Works on recordings alone (no truth needed):
+/// 1. offset: mean gyro over the first `initialSeconds` (inside state 0);
+/// 2. holds: runs of samples with |ω − offset| < stillThreshold lasting at least minHoldSeconds; the first is
+///    state 0; the offset is then re-estimated as the mean over state 0 and the holds found again;
+/// 3. each hold is trimmed by marginSeconds at both ends (away from the turns, and a tolerance for the
+///    clock mapping between the IMU and the optical system);
+/// 4. the IMU orientation R(t) is integrated from the first sample (R = I) by SORA per sample interval,
+///    R_{k+1} = R_k·exp(ω̄_k·(t_{k+1} − t_k)), ω̄_k the trapezoid mean of ω_k and ω_{k+1} (or ω_k), offset removed;
+/// 5. per hold, the chordal mean of R(t) over the window (sum projected onto SO(3)) and the chordal mean of the
+///    optical frames inside the same window (occluded, non-finite frames skipped);
+/// 6. A[s] = R̄_0ᵀ·R̄_s, B[s] = Ō_0ᵀ·Ō_s for s = 1..S−1.
+/// The chordal mean commutes with a fixed right factor (mean(R·M) = mean(R)·M), so averaging keeps
+/// A[s] = M·B[s]·Mᵀ exact when the IMU and optical windows cover the same motion.
+/// Times are in seconds, both on the IMU clock: the caller maps the optical clock onto it.
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "imujoint/alignment/misalignment_search.hpp"
+#include "imujoint/core/checks.hpp"
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/rotation.hpp"
+#include "imujoint/core/types.hpp"
+
+namespace imujoint {
+
+/// Settings of the held-state detection.
+struct HeldStateParams {
+  double stillThreshold = 0.05;   ///< [rad/s] |ω − offset| below this counts as still. Default 0.05 (2.9 deg/s).
+  double minHoldSeconds = 2.0;    ///< [s] shortest still run that counts as a held state. Default 2.
+  double marginSeconds = 0.5;     ///< [s] trimmed from both ends of every hold before averaging. Default 0.5.
+  double initialSeconds = 1.0;    ///< [s] first part of the recording (inside state 0) for the first offset estimate. Default 1.
+  bool compensateOffset = true;   ///< subtract the mean gyro over state 0 before integrating. Default true.
+  bool trapezoid = true;          ///< ω̄_k = (ω_k + ω_{k+1})/2 (true) or ω_k (false, the paper's per-sample SORA). Default true.
+  int expectedStates = 0;         ///< [1] holds expected, state 0 included; 0 = any number >= 3. Default 0.
+  double rotationTolerance = 1e-3;  ///< [1] optical frames used must satisfy ‖OᵀO − I‖_F ≤ tol, det > 0. Default 1e-3.
+
+  /// Throws imujoint::Error naming the field when a value is out of range.
+  void validate() const {
+    IMUJOINT_CHECK(std::isfinite(stillThreshold) && stillThreshold > 0.0, "HeldStateParams.stillThreshold = ",
+                   stillThreshold, " rad/s: expected > 0");
+    IMUJOINT_CHECK(std::isfinite(marginSeconds) && marginSeconds >= 0.0, "HeldStateParams.marginSeconds = ",
+                   marginSeconds, " s: expected >= 0");
+    IMUJOINT_CHECK(std::isfinite(minHoldSeconds) && minHoldSeconds > 2.0 * marginSeconds,
+                   "HeldStateParams.minHoldSeconds = ", minHoldSeconds, " s: expected > 2·marginSeconds (",
+                   2.0 * marginSeconds, " s)");
+    IMUJOINT_CHECK(std::isfinite(initialSeconds) && initialSeconds > 0.0, "HeldStateParams.initialSeconds = ",
+                   initialSeconds, " s: expected > 0");
+    IMUJOINT_CHECK(expectedStates == 0 || expectedStates >= 3, "HeldStateParams.expectedStates = ", expectedStates,
+                   ": expected 0 (any) or >= 3 (state 0 and at least two more)");
+    IMUJOINT_CHECK(std::isfinite(rotationTolerance) && rotationTolerance > 0.0 && rotationTolerance < 1.0,
+                   "HeldStateParams.rotationTolerance = ", rotationTolerance, ": expected 0 < tol < 1");
+  }
+};
+
+/// Holds found in a gyro series.
+template <class Scalar>
+struct GyroHolds {
+  std::vector<std::size_t> first, last;  ///< sample index range [first, last] of every hold (untrimmed)
+  std::vector<double> start, end;        ///< [s] averaging window of every hold (trimmed by marginSeconds)
+  Vec3<Scalar> offset = Vec3<Scalar>::Zero();  ///< [rad/s] mean gyro over state 0 (used for detection)
+};
+
+/// The held states of one rigid body, ready for MisalignmentSearch.
+template <class Scalar>
+struct HeldStates {
+  std::vector<Mat3<Scalar>> imu;      ///< A[s], s = 1..S−1: gyro-integrated rotation relative to state 0
+  std::vector<Mat3<Scalar>> optical;  ///< B[s], s = 1..S−1: O_0ᵀ·O_s (eq. 11)
+  GyroHolds<Scalar> holds;            ///< where the S holds were found (state 0 first)
+  std::vector<std::size_t> opticalFrames;  ///< [1] optical frames averaged in each of the S holds
+  Vec3<Scalar> gyroOffset = Vec3<Scalar>::Zero();  ///< [rad/s] subtracted before integrating (0 if not compensated)
+};
+
+namespace detail {
+
+template <class Derived>
+inline void checkGyroSeries(const std::vector<double>& time, const Eigen::MatrixBase<Derived>& gyro, const char* fn) {
+  IMUJOINT_CHECK(gyro.cols() == 3, fn, ": gyro has ", gyro.cols(), " columns, expected 3 (x, y, z in rad/s)");
+  IMUJOINT_CHECK(static_cast<std::size_t>(gyro.rows()) == time.size(), fn, ": gyro has ", gyro.rows(),
+                 " samples and gyroTime ", time.size(), "; expected one time per sample");
+  IMUJOINT_CHECK(gyro.rows() >= 2, fn, ": gyro has ", gyro.rows(), " samples, expected at least 2");
+  checkFinite(gyro, "gyro");
+  const Eigen::Map<const Eigen::VectorXd> t(time.data(), static_cast<Eigen::Index>(time.size()));
+  checkFinite(t, "gyroTime");
+  checkIncreasing(t, "gyroTime");
+}
+
+/// Still runs of |ω − offset| < threshold lasting >= minHoldSeconds.
+template <class Scalar, class Derived>
+inline void stillRuns(const std::vector<double>& time, const Eigen::MatrixBase<Derived>& gyro, const Vec3<Scalar>& offset,
+                      const HeldStateParams& p, GyroHolds<Scalar>& out) {
+  out.first.clear();
+  out.last.clear();
+  out.start.clear();
+  out.end.clear();
+  const auto n = static_cast<std::size_t>(gyro.rows());
+  const double threshold2 = p.stillThreshold * p.stillThreshold;
+  std::size_t k = 0;
+  while (k < n) {
+    auto still = [&](std::size_t i) {
+      const Vec3<Scalar> w = gyro.row(static_cast<Eigen::Index>(i)).transpose() - offset;
+      return static_cast<double>(w.squaredNorm()) < threshold2;
+    };
+    if (!still(k)) {
+      ++k;
+      continue;
+    }
+    std::size_t e = k;
+    while (e + 1 < n && still(e + 1)) ++e;
+    if (time[e] - time[k] >= p.minHoldSeconds) {
+      out.first.push_back(k);
+      out.last.push_back(e);
+      out.start.push_back(time[k] + p.marginSeconds);
+      out.end.push_back(time[e] - p.marginSeconds);
+    }
+    k = e + 1;
+  }
+}
+
+}  // namespace detail
+
+/// Finds the holds of an alignment recording in one IMU's gyro (N×3, rad/s, on times `gyroTime` in s,
+/// strictly increasing, jitter allowed). State 0 is the first hold. Throws imujoint::Error for bad input or when
+/// fewer than three holds (state 0 and two more) or not `expectedStates` holds are found.
+template <class Derived>
+inline GyroHolds<typename Derived::Scalar> findGyroHolds(const std::vector<double>& gyroTime,
+                                                         const Eigen::MatrixBase<Derived>& gyro,
+                                                         const HeldStateParams& params = {}) {
+  using Scalar = typename Derived::Scalar;
+  params.validate();
+  detail::checkGyroSeries(gyroTime, gyro, "findGyroHolds");
+  GyroHolds<Scalar> holds;
+  // First offset: mean over the initial seconds.
+  Vec3<Scalar> sum = Vec3<Scalar>::Zero();
+  std::size_t count = 0;
+  for (std::size_t k = 0; k < gyroTime.size() && gyroTime[k] - gyroTime[0] <= params.initialSeconds; ++k, ++count)
+    sum += gyro.row(static_cast<Eigen::Index>(k)).transpose();
+  Vec3<Scalar> offset = sum / static_cast<Scalar>(count);
+  detail::stillRuns(gyroTime, gyro, offset, params, holds);
+  IMUJOINT_CHECK(!holds.first.empty() && holds.first[0] == 0, "findGyroHolds: the recording does not start still (no hold of >= ",
+                 params.minHoldSeconds, " s with |ω − offset| < ", params.stillThreshold,
+                 " rad/s from the first sample); expected state 0 at the start");
+  // Second pass with the offset over the whole of state 0.
+  sum.setZero();
+  for (std::size_t k = holds.first[0]; k <= holds.last[0]; ++k) sum += gyro.row(static_cast<Eigen::Index>(k)).transpose();
+  offset = sum / static_cast<Scalar>(holds.last[0] - holds.first[0] + 1);
+  detail::stillRuns(gyroTime, gyro, offset, params, holds);
+  holds.offset = offset;
+  const std::size_t found = holds.first.size();
+  IMUJOINT_CHECK(found >= 3, "findGyroHolds: found ", found, " holds of >= ", params.minHoldSeconds,
+                 " s with |ω − offset| < ", params.stillThreshold,
+                 " rad/s; expected at least 3 (state 0 and two more held orientations)");
+  IMUJOINT_CHECK(params.expectedStates == 0 || found == static_cast<std::size_t>(params.expectedStates),
+                 "findGyroHolds: found ", found, " holds, expected HeldStateParams.expectedStates = ",
+                 params.expectedStates);
+  return holds;
+}
+
+/// A[s] and B[s] of one rigid body from an alignment recording: its IMU's gyro (N×3 rad/s on gyroTime, s)
+/// and its optical rotations (body → lab, NaN when occluded) on opticalTime (s, already on the IMU clock).
+/// Throws imujoint::Error, returning nothing, for bad input, when the holds are not found, or when a hold has
+/// no usable optical frame.
+template <class Derived>
+inline HeldStates<typename Derived::Scalar> findHeldStates(const std::vector<double>& gyroTime,
+                                                           const Eigen::MatrixBase<Derived>& gyro,
+                                                           const std::vector<double>& opticalTime,
+                                                           const std::vector<Mat3<typename Derived::Scalar>>& optical,
+                                                           const HeldStateParams& params = {}) {
+  using Scalar = typename Derived::Scalar;
+  IMUJOINT_CHECK(optical.size() == opticalTime.size(), "findHeldStates: optical has ", optical.size(),
+                 " frames and opticalTime ", opticalTime.size(), "; expected one time per frame");
+  {
+    const Eigen::Map<const Eigen::VectorXd> t(opticalTime.data(), static_cast<Eigen::Index>(opticalTime.size()));
+    detail::checkFinite(t, "opticalTime");
+    detail::checkIncreasing(t, "opticalTime");
+  }
+  HeldStates<Scalar> out;
+  out.holds = findGyroHolds(gyroTime, gyro, params);
+  const GyroHolds<Scalar>& h = out.holds;
+  const std::size_t states = h.first.size();
+  out.gyroOffset = params.compensateOffset ? h.offset : Vec3<Scalar>::Zero();
+
+  // IMU: integrate and average over each window (windows are sorted and disjoint).
+  std::vector<Mat3<Scalar>> imuMean(states, Mat3<Scalar>::Zero());
+  std::vector<std::size_t> imuCount(states, 0);
+  Quat<Scalar> q = Quat<Scalar>::Identity();
+  const std::size_t n = gyroTime.size();
+  std::size_t hold = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    while (hold < states && gyroTime[k] > h.end[hold]) ++hold;
+    if (hold < states && gyroTime[k] >= h.start[hold]) {
+      imuMean[hold] += q.toRotationMatrix();
+      ++imuCount[hold];
+    }
+    if (k + 1 < n) {
+      const auto row = static_cast<Eigen::Index>(k);
+      Vec3<Scalar> w = gyro.row(row).transpose();
+      if (params.trapezoid) w = Scalar(0.5) * (w + Vec3<Scalar>(gyro.row(row + 1).transpose()));
+      w -= out.gyroOffset;
+      q = (q * expQuaternion(Vec3<Scalar>(w * static_cast<Scalar>(gyroTime[k + 1] - gyroTime[k])))).normalized();
+    }
+  }
+  // Optical: average the usable frames inside each window.
+  std::vector<Mat3<Scalar>> optMean(states, Mat3<Scalar>::Zero());
+  out.opticalFrames.assign(states, 0);
+  for (std::size_t s = 0; s < states; ++s) {
+    for (std::size_t f = 0; f < optical.size(); ++f) {
+      if (opticalTime[f] < h.start[s] || opticalTime[f] > h.end[s] || !optical[f].allFinite()) continue;
+      detail::checkRotation(optical[f], params.rotationTolerance, "findHeldStates: optical", f);
+      optMean[s] += optical[f];
+      ++out.opticalFrames[s];
+    }
+    IMUJOINT_CHECK(out.opticalFrames[s] > 0, "findHeldStates: hold ", s, " [", h.start[s], ", ", h.end[s],
+                   "] s has no usable optical frame (occluded or outside opticalTime ",
+                   opticalTime.empty() ? 0.0 : opticalTime.front(), "..",
+                   opticalTime.empty() ? 0.0 : opticalTime.back(), " s); expected the optical times on the IMU clock");
+    IMUJOINT_CHECK(imuCount[s] > 0, "findHeldStates: hold ", s, " [", h.start[s], ", ", h.end[s],
+                   "] s has no gyro sample after trimming; expected minHoldSeconds - 2·marginSeconds above the sample spacing");
+  }
+  const Mat3<Scalar> imu0 = detail::projectToRotation(imuMean[0]);
+  const Mat3<Scalar> opt0 = detail::projectToRotation(optMean[0]);
+  for (std::size_t s = 1; s < states; ++s) {
+    out.imu.push_back(imu0.transpose() * detail::projectToRotation(imuMean[s]));
+    out.optical.push_back(opt0.transpose() * detail::projectToRotation(optMean[s]));
+  }
+  return out;
+}
+
+}  // namespace imujoint

@@ -1,0 +1,650 @@
+#pragma once
+/// \file
+/// Misalignment between an IMU and the optical rigid body on it (paper §2.4, eqs. 11–15).
+///
+/// Convention (checked against the simulator's truth, docs/simulator.md): the rigid body's
+/// rotation is R_rb = R_imu·M (body → lab). For held states s of an alignment recording let
+///   B[s] = O_ref[0]ᵀ·O_ref[s]   (eq. 11, the optical rotations relative to state 0) and
+///   A[s] = O_gyro[s]            (the gyro-integrated IMU rotation of state s relative to state 0).
+/// Then A[s] = M·B[s]·Mᵀ exactly, which is eq. 12 with R_miss = M: the rotation both solvers
+/// return is M, and the IMU orientation seen by the optical system is R_rb·Mᵀ
+/// (compensateOptical, Compensation::RightMultiply). Eq. 15 (R_miss·R_ref·R_missᵀ) is kept as
+/// Compensation::PaperEq15 for reproducing the paper; it leaves almost all of the error in the
+/// thigh–shank angle (paper-pipeline.md §5).
+///
+/// Two solvers of "R with R·B[s]·Rᵀ ≈ A[s]", a rotation-only hand–eye problem (AX = XB):
+/// - bruteForce(): exactly the paper's search. Candidates R(θ, u): θ = 0, 0.05°, …, 5°; u = (x, y, z)/|(x, y, z)|
+///   with x, y, z each −1, −0.95, …, 1 (the zero axis skipped): 101 × 68,920 = 6,960,920 candidates. Criterion
+///   eq. 14, J(R) = Σ_s ‖R·B[s]·Rᵀ − A[s]‖_F². The minimum is the first one in the loop order
+///   "angle outermost (0 → 5°), then x, then y, then z innermost (each −1 → 1)"; equal criterion values
+///   (to the last bit) go to the earlier candidate. How it stays fast: J(R) = C − 2·Σ_s tr(A[s]ᵀ·R·B[s]·Rᵀ),
+///   and every entry of R is a quadratic form in the unit quaternion q = (cos θ/2, sin θ/2·u), so J is a fixed
+///   quartic form in q (35 coefficients, computed once per call). With c = cos θ/2 and s = sin θ/2,
+///   J(θ, u) = Σ_{p=0..4} c^(4−p)·s^p·h_p(u), where h_p is a degree-p polynomial in u: five numbers per axis,
+///   then five multiply–adds per candidate. Split over std::thread::hardware_concurrency() threads.
+/// - closedForm(): the rotation vectors satisfy a[s] = M·b[s] (a = log A, b = log B), so Wahba's problem on the
+///   pairs (SVD with the determinant fixed) gives M in closed form; then Gauss–Newton steps on the eq. 14 criterion
+///   over so(3) (R ← exp(δ)·R). Not limited to 5°.
+///
+/// Conditioning (both solvers): the Gauss–Newton normal matrix N = Σ_s Σ_k,l ⟨D_k, D_l⟩ at the solution, with
+/// D_k = [e_k×, R·B[s]·Rᵀ] the change of the model R·B[s]·Rᵀ under R ← exp(δ)·R along axis k. A misalignment error
+/// δ raises the criterion by δᵀ·N·δ, so N says how well each direction is determined; for rotations by θ_s about
+/// axes a_s, N = Σ_s 4·(1 − cos θ_s)·(I − a_s·a_sᵀ). MisalignmentResult::conditioning = sqrt(λ_min(N)/λ_max(N)) ∈ [0, 1]:
+/// 1 for three perpendicular axes with equal angles, sin(φ/2) for two axes at an angle φ, 0 when all axes are
+/// parallel (the rotation about the common axis is then not determined). Below Params::minConditioning the result
+/// carries a warning.
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <type_traits>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/rotation.hpp"
+#include "imujoint/core/types.hpp"
+
+namespace imujoint {
+
+/// Settings of both solvers.
+struct MisalignmentSearchParams {
+  // ---- brute force (the paper's grid by default)
+  double maxAngleDeg = 5.0;    ///< [deg] largest grid angle (grid 0, step, …, max). Default 5 (paper).
+  double angleStepDeg = 0.05;  ///< [deg] grid angle step; maxAngleDeg/angleStepDeg must be an integer. Default 0.05 (paper).
+  double axisStep = 0.05;      ///< [1] step of each axis component over [−1, 1]; 1/axisStep must be an integer. Default 0.05 (paper).
+  unsigned threads = 0;        ///< [1] worker threads, 0 = std::thread::hardware_concurrency(). Default 0.
+  /// Progress of bruteForce(): called from the calling thread only, with the fraction of the grid done in [0, 1],
+  /// at most once per progressIntervalSeconds and once more with 1 when the search completes. Return false to cancel:
+  /// bruteForce() then stops within one chunk of work per thread and returns a result with cancelled = true.
+  /// Empty (the default): no callback.
+  std::function<bool(double)> progress;
+  double progressIntervalSeconds = 0.05;  ///< [s] shortest time between two progress calls. Default 0.05.
+  // ---- closed form
+  int refinementIterations = 5;  ///< [1] most Gauss–Newton steps after the closed-form start. Default 5.
+  double refinementTolerance = 1e-12;  ///< [rad] stop when a step is shorter (float: at least 1e-6). Default 1e-12.
+  // ---- both
+  double minConditioning = 0.1;  ///< [1] warn when conditioning (see file comment) is below. Default 0.1 (axes ~11.5° apart).
+  double rotationTolerance = 1e-3;  ///< [1] inputs must satisfy ‖XᵀX − I‖_F ≤ tol and det X > 0. Default 1e-3.
+
+  /// Throws imujoint::Error naming the field when a value is out of range.
+  void validate() const {
+    auto integral = [](double ratio) { return std::abs(ratio - std::round(ratio)) <= 1e-9 * std::max(1.0, ratio); };
+    IMUJOINT_CHECK(std::isfinite(maxAngleDeg) && maxAngleDeg >= 0.0 && maxAngleDeg <= 180.0,
+                   "MisalignmentSearchParams.maxAngleDeg = ", maxAngleDeg, ": expected 0..180 deg");
+    IMUJOINT_CHECK(std::isfinite(angleStepDeg) && angleStepDeg > 0.0 && integral(maxAngleDeg / angleStepDeg) &&
+                       maxAngleDeg / angleStepDeg <= 1e6,
+                   "MisalignmentSearchParams.angleStepDeg = ", angleStepDeg,
+                   ": expected > 0 and maxAngleDeg / angleStepDeg a whole number <= 1e6");
+    IMUJOINT_CHECK(std::isfinite(axisStep) && axisStep > 0.0 && axisStep <= 1.0 && integral(1.0 / axisStep) &&
+                       1.0 / axisStep <= 1000.0,
+                   "MisalignmentSearchParams.axisStep = ", axisStep,
+                   ": expected 0 < step <= 1 with 1 / step a whole number <= 1000");
+    IMUJOINT_CHECK(std::isfinite(progressIntervalSeconds) && progressIntervalSeconds >= 0.0,
+                   "MisalignmentSearchParams.progressIntervalSeconds = ", progressIntervalSeconds, ": expected >= 0 s");
+    IMUJOINT_CHECK(refinementIterations >= 0 && refinementIterations <= 1000,
+                   "MisalignmentSearchParams.refinementIterations = ", refinementIterations, ": expected 0..1000");
+    IMUJOINT_CHECK(std::isfinite(refinementTolerance) && refinementTolerance >= 0.0,
+                   "MisalignmentSearchParams.refinementTolerance = ", refinementTolerance, ": expected >= 0 rad");
+    IMUJOINT_CHECK(std::isfinite(minConditioning) && minConditioning >= 0.0 && minConditioning <= 1.0,
+                   "MisalignmentSearchParams.minConditioning = ", minConditioning, ": expected 0..1");
+    IMUJOINT_CHECK(std::isfinite(rotationTolerance) && rotationTolerance > 0.0 && rotationTolerance < 1.0,
+                   "MisalignmentSearchParams.rotationTolerance = ", rotationTolerance, ": expected 0 < tol < 1");
+  }
+};
+
+/// What a solver found.
+template <class Scalar>
+struct MisalignmentResult {
+  Mat3<Scalar> rotation = Mat3<Scalar>::Identity();  ///< R_miss = M (R_rb = R_imu·M), body → body
+  Scalar residual = Scalar(0);      ///< eq. 14 at `rotation`: Σ_s ‖R·B[s]·Rᵀ − A[s]‖_F² [1]
+  Scalar angleDeg = Scalar(0);      ///< [deg] rotation angle of `rotation`
+  Scalar conditioning = Scalar(0);  ///< [1] sqrt(λ_min/λ_max) of the normal matrix (file comment), 0..1
+  Mat3<Scalar> normalMatrix = Mat3<Scalar>::Zero();  ///< N at `rotation` [1/rad²]: criterion rises by δᵀNδ
+  std::string warning;              ///< empty, or why the states do not determine the rotation well
+  bool cancelled = false;           ///< bruteForce() only: stopped by the progress callback (rotation = best so far)
+  std::uint64_t candidates = 0;     ///< bruteForce(): candidates evaluated; closedForm(): 0
+  int iterations = 0;               ///< closedForm(): Gauss–Newton steps taken; bruteForce(): 0
+  Scalar gridAngleDeg = Scalar(0);  ///< bruteForce(): [deg] angle of the chosen grid candidate
+  Vec3<Scalar> gridAxis = Vec3<Scalar>::Zero();  ///< bruteForce(): normalised axis of the chosen candidate
+};
+
+/// How compensateOptical() removes the misalignment from an optical orientation.
+enum class Compensation {
+  RightMultiply,  ///< Default. R_ref·R_missᵀ: the IMU's orientation (R_rb = R_imu·R_miss). Exact.
+  PaperEq15       ///< The paper's eq. 15, R_miss·R_ref·R_missᵀ (reproduction only; leaves most of the error)
+};
+
+/// One optical orientation (body → lab) with the misalignment removed. No checks (per frame);
+/// NaN frames stay NaN.
+template <class DerivedRef, class DerivedMiss>
+inline Mat3<typename DerivedRef::Scalar> compensateOptical(const Eigen::MatrixBase<DerivedRef>& rRef,
+                                                           const Eigen::MatrixBase<DerivedMiss>& rMiss,
+                                                           Compensation how = Compensation::RightMultiply) {
+  using Scalar = typename DerivedRef::Scalar;
+  const Mat3<Scalar> m = rMiss;
+  const Mat3<Scalar> r = rRef;
+  return how == Compensation::RightMultiply ? Mat3<Scalar>(r * m.transpose()) : Mat3<Scalar>(m * r * m.transpose());
+}
+
+namespace detail {
+
+/// Throws unless x is finite and a rotation: ‖XᵀX − I‖_F ≤ tol, det X > 0.
+template <class Scalar>
+inline void checkRotation(const Mat3<Scalar>& x, double tol, const char* name, std::size_t index) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      IMUJOINT_CHECK(std::isfinite(x(r, c)), name, "[", index, "]: non-finite entry ", x(r, c), " at (", r, ", ", c,
+                     "); expected a rotation matrix");
+  const double orth = static_cast<double>((x.transpose() * x - Mat3<Scalar>::Identity()).norm());
+  const double det = static_cast<double>(x.determinant());
+  IMUJOINT_CHECK(orth <= tol && det > 0.0, name, "[", index, "]: not a rotation matrix (|XᵀX − I| = ", orth,
+                 ", det = ", det, "); expected |XᵀX − I| <= ", tol, " and det > 0");
+}
+
+/// Projection of a 3×3 matrix onto SO(3) (closest rotation in the Frobenius norm).
+template <class Scalar>
+inline Mat3<Scalar> projectToRotation(const Mat3<Scalar>& m) {
+  const Eigen::JacobiSVD<Mat3<Scalar>> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3<Scalar> d = Mat3<Scalar>::Identity();
+  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < Scalar(0) ? Scalar(-1) : Scalar(1);
+  return svd.matrixU() * d * svd.matrixV().transpose();
+}
+
+/// The eq. 14 criterion Σ_s ‖R·B[s]·Rᵀ − A[s]‖_F², written out.
+template <class Scalar>
+inline Scalar misalignmentCriterion(const Mat3<Scalar>& r, const std::vector<Mat3<Scalar>>& a,
+                                    const std::vector<Mat3<Scalar>>& b) {
+  Scalar j = Scalar(0);
+  for (std::size_t s = 0; s < a.size(); ++s) j += (r * b[s] * r.transpose() - a[s]).squaredNorm();
+  return j;
+}
+
+/// Gauss–Newton pieces at R: normal matrix N and half-gradient g of the criterion under R ← exp(δ)·R.
+template <class Scalar>
+inline void misalignmentNormalEquations(const Mat3<Scalar>& r, const std::vector<Mat3<Scalar>>& a,
+                                        const std::vector<Mat3<Scalar>>& b, Mat3<Scalar>& n, Vec3<Scalar>& g) {
+  n.setZero();
+  g.setZero();
+  for (std::size_t s = 0; s < a.size(); ++s) {
+    const Mat3<Scalar> model = r * b[s] * r.transpose();
+    const Mat3<Scalar> e = model - a[s];
+    std::array<Mat3<Scalar>, 3> d;
+    for (int k = 0; k < 3; ++k) {
+      const Mat3<Scalar> ek = skew(Vec3<Scalar>::Unit(k));
+      d[static_cast<std::size_t>(k)] = ek * model - model * ek;
+    }
+    for (int k = 0; k < 3; ++k) {
+      const auto ku = static_cast<std::size_t>(k);
+      g(k) += d[ku].cwiseProduct(e).sum();
+      for (int l = 0; l <= k; ++l) n(k, l) += d[ku].cwiseProduct(d[static_cast<std::size_t>(l)]).sum();
+    }
+  }
+  for (int k = 0; k < 3; ++k)
+    for (int l = k + 1; l < 3; ++l) n(k, l) = n(l, k);
+}
+
+/// The homogeneous quadratic rotation matrix of a quaternion (w, x, y, z): |q|²·R(q/|q|).
+inline Eigen::Matrix3d quaternionQuadratic(const Eigen::Vector4d& q) {
+  const double w = q(0), x = q(1), y = q(2), z = q(3);
+  Eigen::Matrix3d r;
+  r << w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y),  //
+      2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x),   //
+      2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z;
+  return r;
+}
+
+/// Q[3i + j] (4×4, symmetric) with R(q)_ij = qᵀ·Q[3i + j]·q, by polarisation of quaternionQuadratic.
+inline const std::array<Eigen::Matrix4d, 9>& quaternionForms() {
+  static const std::array<Eigen::Matrix4d, 9> forms = [] {
+    std::array<Eigen::Matrix4d, 9> f;
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b) {
+        const Eigen::Vector4d ea = Eigen::Vector4d::Unit(a), eb = Eigen::Vector4d::Unit(b);
+        const Eigen::Matrix3d sum = quaternionQuadratic(ea + eb), ra = quaternionQuadratic(ea),
+                              rb = quaternionQuadratic(eb);
+        for (int m = 0; m < 9; ++m)
+          f[static_cast<std::size_t>(m)](a, b) =
+              a == b ? ra(m / 3, m % 3) : 0.5 * (sum(m / 3, m % 3) - ra(m / 3, m % 3) - rb(m / 3, m % 3));
+      }
+    return f;
+  }();
+  return forms;
+}
+
+/// Exponents (of u_x, u_y, u_z) of the monomials of degree p = 0..4, in a fixed order.
+struct QuarticMonomials {
+  std::array<std::vector<std::array<int, 3>>, 5> exponents;
+  QuarticMonomials() {
+    for (int p = 0; p <= 4; ++p)
+      for (int ex = p; ex >= 0; --ex)
+        for (int ey = p - ex; ey >= 0; --ey) exponents[static_cast<std::size_t>(p)].push_back({ex, ey, p - ex - ey});
+  }
+  std::size_t index(int p, const std::array<int, 3>& e) const {
+    const auto& list = exponents[static_cast<std::size_t>(p)];
+    return static_cast<std::size_t>(std::find(list.begin(), list.end(), e) - list.begin());
+  }
+  static const QuarticMonomials& get() {
+    static const QuarticMonomials m;
+    return m;
+  }
+};
+
+/// The eq. 14 criterion as a quartic in the unit quaternion q = (c, s·u):
+/// J = Σ_p c^(4−p)·s^p·h_p(u), h_p(u) = Σ_m coef[p][m]·u^exponents[p][m] (|u| = 1).
+struct MisalignmentQuartic {
+  std::array<std::vector<double>, 5> coef;
+
+  MisalignmentQuartic(const std::vector<Eigen::Matrix3d>& a, const std::vector<Eigen::Matrix3d>& b) {
+    // Σ_s tr(Aᵀ·R·B·Rᵀ) = Σ_{ijkl} K(3i+k, 3j+l)·R_ik·R_jl with K(3i+k, 3j+l) = Σ_s A_ij·B_kl.
+    Eigen::Matrix<double, 9, 9> k = Eigen::Matrix<double, 9, 9>::Zero();
+    double c = 0.0;  // Σ_s ‖A‖² + ‖B‖²
+    for (std::size_t s = 0; s < a.size(); ++s) {
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          for (int kk = 0; kk < 3; ++kk)
+            for (int l = 0; l < 3; ++l) k(3 * i + kk, 3 * j + l) += a[s](i, j) * b[s](kk, l);
+      c += a[s].squaredNorm() + b[s].squaredNorm();
+    }
+    // f(q) = Σ T(4a+b, 4c+d)·q_a·q_b·q_c·q_d with T = V·K·Vᵀ, V = [vec Q_0 … vec Q_8] (16×9).
+    const auto& forms = quaternionForms();
+    Eigen::Matrix<double, 16, 9> v;
+    for (int m = 0; m < 9; ++m)
+      v.col(m) = Eigen::Map<const Eigen::Matrix<double, 16, 1>>(forms[static_cast<std::size_t>(m)].data());
+    const Eigen::Matrix<double, 16, 16> t = v * k * v.transpose();
+    const QuarticMonomials& mono = QuarticMonomials::get();
+    for (int p = 0; p <= 4; ++p) coef[static_cast<std::size_t>(p)].assign(mono.exponents[static_cast<std::size_t>(p)].size(), 0.0);
+    // Column-major 4×4 maps: vec index 4·col + row, symmetric anyway.
+    for (int i0 = 0; i0 < 4; ++i0)
+      for (int i1 = 0; i1 < 4; ++i1)
+        for (int i2 = 0; i2 < 4; ++i2)
+          for (int i3 = 0; i3 < 4; ++i3) {
+            std::array<int, 3> e{0, 0, 0};
+            int p = 0;
+            for (int idx : {i0, i1, i2, i3})
+              if (idx > 0) {
+                ++e[static_cast<std::size_t>(idx - 1)];
+                ++p;
+              }
+            coef[static_cast<std::size_t>(p)][mono.index(p, e)] += -2.0 * t(4 * i1 + i0, 4 * i3 + i2);
+          }
+    // + C·|q|⁴ = C·(c⁴ + 2c²s² + s⁴) for |u| = 1.
+    coef[0][0] += c;
+    coef[2][mono.index(2, {2, 0, 0})] += 2.0 * c;  // 2C·u_x² … kept homogeneous: 2C·|u|²
+    coef[2][mono.index(2, {0, 2, 0})] += 2.0 * c;
+    coef[2][mono.index(2, {0, 0, 2})] += 2.0 * c;
+    coef[4][mono.index(4, {4, 0, 0})] += c;  // C·|u|⁴ = C·(x²+y²+z²)²
+    coef[4][mono.index(4, {0, 4, 0})] += c;
+    coef[4][mono.index(4, {0, 0, 4})] += c;
+    coef[4][mono.index(4, {2, 2, 0})] += 2.0 * c;
+    coef[4][mono.index(4, {2, 0, 2})] += 2.0 * c;
+    coef[4][mono.index(4, {0, 2, 2})] += 2.0 * c;
+  }
+};
+
+}  // namespace detail
+
+/// The misalignment R_miss = M of one rigid body from its held states (file comment).
+template <class Scalar>
+class MisalignmentSearch {
+  static_assert(std::is_floating_point_v<Scalar>, "MisalignmentSearch: floating-point scalar");
+
+public:
+  using Params = MisalignmentSearchParams;
+  using Result = MisalignmentResult<Scalar>;
+  using States = std::vector<Mat3<Scalar>>;
+
+  /// Default Params: the paper's grid.
+  MisalignmentSearch() : MisalignmentSearch(Params{}) {}
+  explicit MisalignmentSearch(Params params) : params_(std::move(params)) { params_.validate(); }
+
+  const Params& params() const { return params_; }
+
+  /// Number of grid candidates bruteForce() evaluates (6,960,920 for the paper's grid).
+  std::uint64_t gridSize() const {
+    const std::uint64_t n = componentCount();
+    return angleCount() * (n * n * n - 1);
+  }
+
+  /// Closed form (Wahba on the rotation-vector pairs) and Gauss–Newton refinement of eq. 14.
+  /// A[s]: IMU rotations relative to state 0; B[s]: optical ones (eq. 11); at least two states
+  /// (state 0 itself, the identity, may be included: it adds nothing).
+  Result closedForm(const States& a, const States& b) const {
+    check(a, b);
+    const std::size_t n = a.size();
+    // Rotation vectors a_s = M·b_s; Wahba: maximise Σ a_sᵀ·R·b_s (weights |θ|², the axis error falls as 1/θ).
+    std::array<Vec3<Scalar>, 8> fixedA, fixedB;
+    std::vector<Vec3<Scalar>> heapA, heapB;
+    Vec3<Scalar>* va = fixedA.data();
+    Vec3<Scalar>* vb = fixedB.data();
+    if (n > fixedA.size()) {
+      heapA.resize(n);
+      heapB.resize(n);
+      va = heapA.data();
+      vb = heapB.data();
+    }
+    Mat3<Scalar> h = Mat3<Scalar>::Zero();
+    for (std::size_t s = 0; s < n; ++s) {
+      va[s] = logMatrix(a[s]);
+      vb[s] = logMatrix(b[s]);
+      h += va[s] * vb[s].transpose();
+    }
+    Mat3<Scalar> r = wahba(h);
+    // Near π the sign of a rotation vector is arbitrary: align each pair with the first estimate, once.
+    bool flipped = false;
+    for (std::size_t s = 0; s < n; ++s)
+      if (va[s].dot(r * vb[s]) < Scalar(0)) {
+        va[s] = -va[s];
+        flipped = true;
+      }
+    if (flipped) {
+      h.setZero();
+      for (std::size_t s = 0; s < n; ++s) h += va[s] * vb[s].transpose();
+      r = wahba(h);
+    }
+    // Gauss–Newton on eq. 14.
+    Result out;
+    const Scalar tolerance = std::max(static_cast<Scalar>(params_.refinementTolerance),
+                                      std::is_same_v<Scalar, float> ? Scalar(1e-6) : Scalar(0));
+    Scalar j = detail::misalignmentCriterion(r, a, b);
+    for (int it = 0; it < params_.refinementIterations; ++it) {
+      Mat3<Scalar> nm;
+      Vec3<Scalar> g;
+      detail::misalignmentNormalEquations(r, a, b, nm, g);
+      const Vec3<Scalar> step = -pseudoSolve(nm, g);
+      const Mat3<Scalar> next = expMatrix(step) * r;
+      const Scalar jn = detail::misalignmentCriterion(next, a, b);
+      if (!(jn <= j)) break;  // no progress (at rounding level): keep r
+      r = next;
+      j = jn;
+      out.iterations = it + 1;
+      if (step.norm() <= tolerance) break;
+    }
+    finish(r, a, b, out);
+    return out;
+  }
+
+  /// The paper's brute-force grid search (file comment), on params().threads threads.
+  Result bruteForce(const States& a, const States& b) const {
+    check(a, b);
+    std::vector<Eigen::Matrix3d> ad(a.size()), bd(b.size());
+    for (std::size_t s = 0; s < a.size(); ++s) {
+      ad[s] = a[s].template cast<double>();
+      bd[s] = b[s].template cast<double>();
+    }
+    const detail::MisalignmentQuartic quartic(ad, bd);
+    const Grid grid = makeGrid(quartic);
+
+    const std::size_t chunks = (grid.cube + kChunk - 1) / kChunk;
+    std::atomic<std::size_t> next{0}, done{0};
+    std::atomic<bool> stop{false};
+    unsigned threads = params_.threads != 0 ? params_.threads : std::thread::hardware_concurrency();
+    threads = std::max(1u, std::min<unsigned>(threads, static_cast<unsigned>(chunks)));
+    std::vector<Worker> workers(threads);
+    for (Worker& w : workers) w.allocate();
+
+    using Clock = std::chrono::steady_clock;
+    const auto interval = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(params_.progressIntervalSeconds));
+    auto run = [&](Worker& w, bool caller) {
+      Clock::time_point last = Clock::now();
+      while (!stop.load(std::memory_order_relaxed)) {
+        const std::size_t c = next.fetch_add(1, std::memory_order_relaxed);
+        if (c >= chunks) break;
+        w.process(grid, c * kChunk, std::min(grid.cube, (c + 1) * kChunk));
+        const std::size_t finished = done.fetch_add(1, std::memory_order_relaxed) + 1;
+        if (caller && params_.progress) {
+          const Clock::time_point now = Clock::now();
+          if (now - last >= interval) {
+            last = now;
+            if (!params_.progress(static_cast<double>(finished) / static_cast<double>(chunks)))
+              stop.store(true, std::memory_order_relaxed);
+          }
+        }
+      }
+    };
+    {
+      std::vector<std::thread> pool;
+      pool.reserve(threads - 1);
+      struct Joiner {
+        std::vector<std::thread>& pool;
+        std::atomic<bool>& stop;
+        ~Joiner() {
+          stop.store(true);
+          for (std::thread& t : pool) t.join();
+        }
+      } joiner{pool, stop};
+      for (unsigned i = 1; i < threads; ++i) pool.emplace_back(run, std::ref(workers[i]), false);
+      run(workers[0], true);
+      // ~Joiner: the others finish their current chunk and stop (also when the progress callback throws).
+    }
+    Result out;
+    out.cancelled = done.load() < chunks;
+    Best best;
+    for (const Worker& w : workers) {
+      best = better(best, w.best) ? best : w.best;
+      out.candidates += w.evaluated;
+    }
+    if (best.index != kNone) {
+      const std::uint64_t k = best.index / grid.axes, axisIndex = best.index % grid.axes;
+      const std::uint64_t cubeIndex = axisIndex >= grid.center ? axisIndex + 1 : axisIndex;
+      const double angle = static_cast<double>(k) * params_.angleStepDeg * kRadPerDeg;
+      const Eigen::Vector3d u = grid.component(cubeIndex).normalized();
+      out.rotation = expMatrix(Eigen::Vector3d(angle * u)).template cast<Scalar>();
+      out.gridAngleDeg = static_cast<Scalar>(static_cast<double>(k) * params_.angleStepDeg);
+      out.gridAxis = u.template cast<Scalar>();
+    }
+    if (!out.cancelled && params_.progress) params_.progress(1.0);
+    finish(out.rotation, a, b, out);
+    return out;
+  }
+
+private:
+  static constexpr std::size_t kChunk = 1024;  // cube indices per work item
+  static constexpr std::uint64_t kNone = std::numeric_limits<std::uint64_t>::max();
+
+  struct Best {
+    Scalar value = std::numeric_limits<Scalar>::infinity();
+    std::uint64_t index = kNone;
+  };
+  /// Lexicographic (value, index): the earlier candidate wins a tie.
+  static bool better(const Best& x, const Best& y) {
+    return x.value < y.value || (x.value == y.value && x.index < y.index);
+  }
+
+  std::uint64_t angleCount() const {
+    return static_cast<std::uint64_t>(std::llround(params_.maxAngleDeg / params_.angleStepDeg)) + 1;
+  }
+  std::uint64_t componentCount() const {
+    return 2 * static_cast<std::uint64_t>(std::llround(1.0 / params_.axisStep)) + 1;
+  }
+
+  /// Everything a worker needs, fixed for one call.
+  struct Grid {
+    std::size_t cube = 0;       // n³ axis points, including the zero axis
+    std::uint64_t axes = 0;     // n³ − 1
+    std::uint64_t center = 0;   // cube index of the zero axis
+    std::uint64_t n = 0, half = 0;
+    std::vector<Scalar> powers;  // per angle k: c⁴, c³s, c²s², cs³, s⁴
+    std::array<std::vector<Scalar>, 5> coef;
+    const std::array<std::vector<std::array<int, 3>>, 5>* exponents = nullptr;
+    Eigen::Vector3d component(std::uint64_t cubeIndex) const {
+      const auto x = static_cast<double>(cubeIndex / (n * n)), y = static_cast<double>((cubeIndex / n) % n),
+                 z = static_cast<double>(cubeIndex % n), h = static_cast<double>(half);
+      return Eigen::Vector3d((x - h) / h, (y - h) / h, (z - h) / h);  // exact grid values, (i − half)·step
+    }
+  };
+
+  Grid makeGrid(const detail::MisalignmentQuartic& quartic) const {
+    Grid g;
+    g.half = static_cast<std::uint64_t>(std::llround(1.0 / params_.axisStep));
+    g.n = 2 * g.half + 1;
+    g.cube = static_cast<std::size_t>(g.n * g.n * g.n);
+    g.axes = g.n * g.n * g.n - 1;
+    g.center = (g.half * g.n + g.half) * g.n + g.half;
+    const std::uint64_t angles = angleCount();
+    g.powers.resize(static_cast<std::size_t>(5 * angles));
+    for (std::uint64_t k = 0; k < angles; ++k) {
+      const double half = 0.5 * static_cast<double>(k) * params_.angleStepDeg * kRadPerDeg;
+      const double c = std::cos(half), s = std::sin(half);
+      const double p[5] = {c * c * c * c, c * c * c * s, c * c * s * s, c * s * s * s, s * s * s * s};
+      for (int i = 0; i < 5; ++i) g.powers[static_cast<std::size_t>(5 * k) + static_cast<std::size_t>(i)] = static_cast<Scalar>(p[i]);
+    }
+    for (std::size_t p = 0; p < 5; ++p)
+      for (double v : quartic.coef[p]) g.coef[p].push_back(static_cast<Scalar>(v));
+    g.exponents = &detail::QuarticMonomials::get().exponents;
+    return g;
+  }
+
+  /// Per-thread buffers and best candidate. Its work loop allocates nothing and never throws.
+  struct Worker {
+    Best best;
+    std::uint64_t evaluated = 0;
+    std::vector<Scalar> ux, uy, uz, h1, h2, h3, h4, j;
+    std::vector<std::uint64_t> axisIndex;
+    void allocate() {
+      for (auto* v : {&ux, &uy, &uz, &h1, &h2, &h3, &h4, &j}) v->resize(kChunk);
+      axisIndex.resize(kChunk);
+    }
+
+    void process(const Grid& g, std::size_t begin, std::size_t end) {
+      // Unit axes of this chunk (the zero axis skipped), their global axis indices.
+      std::size_t m = 0;
+      for (std::size_t c = begin; c < end; ++c) {
+        if (c == g.center) continue;
+        const Eigen::Vector3d v = g.component(c);
+        const double norm = v.norm();
+        ux[m] = static_cast<Scalar>(v.x() / norm);
+        uy[m] = static_cast<Scalar>(v.y() / norm);
+        uz[m] = static_cast<Scalar>(v.z() / norm);
+        axisIndex[m] = c > g.center ? c - 1 : c;
+        ++m;
+      }
+      // h_p(u) for p = 1..4 (h_0 is a constant).
+      std::vector<Scalar>* hp[5] = {nullptr, &h1, &h2, &h3, &h4};
+      for (std::size_t p = 1; p <= 4; ++p) {
+        Scalar* out = hp[p]->data();
+        for (std::size_t i = 0; i < m; ++i) out[i] = Scalar(0);
+        const auto& ex = (*g.exponents)[p];
+        for (std::size_t t = 0; t < ex.size(); ++t) {
+          const Scalar cf = g.coef[p][t];
+          const int e0 = ex[t][0], e1 = ex[t][1], e2 = ex[t][2];
+          const Scalar* x = ux.data();
+          const Scalar* y = uy.data();
+          const Scalar* z = uz.data();
+          for (std::size_t i = 0; i < m; ++i) out[i] += cf * ipow(x[i], e0) * ipow(y[i], e1) * ipow(z[i], e2);
+        }
+      }
+      const Scalar h0 = g.coef[0][0];
+      const std::size_t angles = g.powers.size() / 5;
+      const Scalar* a1 = h1.data();
+      const Scalar* a2 = h2.data();
+      const Scalar* a3 = h3.data();
+      const Scalar* a4 = h4.data();
+      Scalar* jj = j.data();
+      for (std::size_t k = 0; k < angles; ++k) {
+        const Scalar* pw = &g.powers[5 * k];
+        const Scalar c0 = pw[0] * h0, p1 = pw[1], p2 = pw[2], p3 = pw[3], p4 = pw[4];
+        Scalar lowest = std::numeric_limits<Scalar>::infinity();
+        for (std::size_t i = 0; i < m; ++i) {
+          const Scalar v = c0 + p1 * a1[i] + p2 * a2[i] + p3 * a3[i] + p4 * a4[i];
+          jj[i] = v;
+          lowest = v < lowest ? v : lowest;
+        }
+        if (lowest <= best.value) {
+          for (std::size_t i = 0; i < m; ++i)
+            if (jj[i] == lowest) {
+              const Best candidate{lowest, static_cast<std::uint64_t>(k) * g.axes + axisIndex[i]};
+              if (better(candidate, best)) best = candidate;
+              break;
+            }
+        }
+      }
+      evaluated += static_cast<std::uint64_t>(m) * angles;
+    }
+
+    static Scalar ipow(Scalar x, int e) {
+      Scalar r = Scalar(1);
+      for (int i = 0; i < e; ++i) r *= x;
+      return r;
+    }
+  };
+
+  void check(const States& a, const States& b) const {
+    IMUJOINT_CHECK(a.size() == b.size(), "MisalignmentSearch: A has ", a.size(), " states and B has ", b.size(),
+                   "; expected the same number (one IMU and one optical rotation per held state)");
+    IMUJOINT_CHECK(a.size() >= 2, "MisalignmentSearch: ", a.size(),
+                   " held states, expected at least 2 (the rotation is not determined by fewer)");
+    for (std::size_t s = 0; s < a.size(); ++s) {
+      detail::checkRotation(a[s], params_.rotationTolerance, "MisalignmentSearch: A", s);
+      detail::checkRotation(b[s], params_.rotationTolerance, "MisalignmentSearch: B", s);
+    }
+  }
+
+  static Mat3<Scalar> wahba(const Mat3<Scalar>& h) {
+    // maximise tr(Rᵀ·H): R = U·diag(1, 1, det(U·Vᵀ))·Vᵀ
+    return detail::projectToRotation(h);
+  }
+
+  /// N⁺·g over the eigenvalues above a relative cut (the undetermined direction is not moved).
+  static Vec3<Scalar> pseudoSolve(const Mat3<Scalar>& n, const Vec3<Scalar>& g) {
+    Eigen::SelfAdjointEigenSolver<Mat3<Scalar>> eig;
+    eig.computeDirect(n);
+    const Vec3<Scalar> lambda = eig.eigenvalues();
+    const Scalar cut = lambda.cwiseAbs().maxCoeff() * Scalar(std::is_same_v<Scalar, float> ? 1e-5 : 1e-10);
+    Vec3<Scalar> x = Vec3<Scalar>::Zero();
+    for (int i = 0; i < 3; ++i)
+      if (lambda(i) > cut) x += (eig.eigenvectors().col(i).dot(g) / lambda(i)) * eig.eigenvectors().col(i);
+    return x;
+  }
+
+  void finish(const Mat3<Scalar>& r, const States& a, const States& b, Result& out) const {
+    out.rotation = r;
+    out.residual = detail::misalignmentCriterion(r, a, b);
+    out.angleDeg = rotationAngle(r) * static_cast<Scalar>(kDegPerRad);
+    Vec3<Scalar> g;
+    detail::misalignmentNormalEquations(r, a, b, out.normalMatrix, g);
+    Eigen::SelfAdjointEigenSolver<Mat3<Scalar>> eig;
+    eig.computeDirect(out.normalMatrix, Eigen::EigenvaluesOnly);
+    const Scalar lo = std::max(eig.eigenvalues()(0), Scalar(0)), hi = eig.eigenvalues()(2);
+    out.conditioning = hi > Scalar(0) ? std::sqrt(lo / hi) : Scalar(0);
+    if (!(static_cast<double>(out.conditioning) >= params_.minConditioning)) {
+      std::ostringstream w;
+      w << "the held states' rotation axes are nearly parallel (conditioning " << out.conditioning << " < "
+        << params_.minConditioning << "): the rotation about their common axis is not determined";
+      out.warning = w.str();
+    }
+  }
+
+  Params params_;
+};
+
+using MisalignmentSearchf = MisalignmentSearch<float>;
+using MisalignmentSearchd = MisalignmentSearch<double>;
+using MisalignmentResultf = MisalignmentResult<float>;
+using MisalignmentResultd = MisalignmentResult<double>;
+
+/// A whole optical series with the misalignment removed (compensateOptical per frame). Occluded (NaN)
+/// frames stay NaN. Throws imujoint::Error, writing nothing, when rMiss is not a rotation.
+template <class Scalar>
+inline std::vector<Mat3<Scalar>> compensateOpticalSeries(const std::vector<Mat3<Scalar>>& rRef, const Mat3<Scalar>& rMiss,
+                                                         Compensation how = Compensation::RightMultiply,
+                                                         double rotationTolerance = 1e-3) {
+  detail::checkRotation(rMiss, rotationTolerance, "compensateOpticalSeries: rMiss", 0);
+  std::vector<Mat3<Scalar>> out(rRef.size());
+  for (std::size_t n = 0; n < rRef.size(); ++n) out[n] = compensateOptical(rRef[n], rMiss, how);
+  return out;
+}
+
+}  // namespace imujoint

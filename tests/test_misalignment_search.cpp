@@ -1,0 +1,194 @@
+// MisalignmentSearch (eqs. 11–14), the held-state helpers and compensateOptical (eq. 15).
+#include "imujoint/alignment/held_states.hpp"
+#include "imujoint/alignment/misalignment_search.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include <imujoint/sim.hpp>
+
+#include "support.hpp"
+
+using namespace imujoint;
+
+namespace {
+
+template <class S>
+Mat3<S> randomRotation(std::mt19937& rng, double minDeg, double maxDeg) {
+  std::uniform_real_distribution<double> angle(minDeg * kRadPerDeg, maxDeg * kRadPerDeg);
+  const Eigen::Vector3d axis = test::randomUnitVector<double>(rng);
+  return expMatrix(Eigen::Vector3d(angle(rng) * axis)).cast<S>();
+}
+
+/// Angle (deg) between two rotation matrices, computed in double.
+template <class S>
+double distanceDeg(const Mat3<S>& a, const Mat3<S>& b) {
+  return rotationAngle(Eigen::Matrix3d(a.template cast<double>().transpose() * b.template cast<double>())) * kDegPerRad;
+}
+
+/// Noise-free held states: B random, A = M·B·Mᵀ (computed in double, then cast).
+template <class S>
+void makeStates(const Eigen::Matrix3d& m, const std::vector<Eigen::Matrix3d>& b, std::vector<Mat3<S>>& aOut,
+                std::vector<Mat3<S>>& bOut) {
+  aOut.clear();
+  bOut.clear();
+  for (const Eigen::Matrix3d& bs : b) {
+    aOut.push_back((m * bs * m.transpose()).cast<S>());
+    bOut.push_back(bs.cast<S>());
+  }
+}
+
+std::vector<Eigen::Matrix3d> randomStates(std::mt19937& rng, int count, double minDeg = 40.0, double maxDeg = 90.0) {
+  std::vector<Eigen::Matrix3d> b;
+  for (int s = 0; s < count; ++s) b.push_back(randomRotation<double>(rng, minDeg, maxDeg));
+  return b;
+}
+
+/// The paper's grid value of a rotation: angle k·0.05°, axis (i, j, l)·0.05 − 1.
+Eigen::Matrix3d gridRotation(int k, int i, int j, int l) {
+  const Eigen::Vector3d axis((i - 20) / 20.0, (j - 20) / 20.0, (l - 20) / 20.0);
+  return expMatrix(Eigen::Vector3d(k * 0.05 * kRadPerDeg * axis.normalized()));
+}
+
+}  // namespace
+
+// ----------------------------------------------------------------------------- the quartic form
+
+TEST_CASE("quaternion quadratic forms reproduce the rotation matrix of a unit quaternion") {
+  std::mt19937 rng(1);
+  const auto& forms = detail::quaternionForms();
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Quaterniond q = Eigen::Quaterniond::UnitRandom();
+    const Eigen::Vector4d v(q.w(), q.x(), q.y(), q.z());
+    const Eigen::Matrix3d r = q.toRotationMatrix();
+    for (int m = 0; m < 9; ++m) CHECK(std::abs(v.dot(forms[static_cast<std::size_t>(m)] * v) - r(m / 3, m % 3)) < 1e-14);
+  }
+}
+
+TEST_CASE("the quartic in the quaternion equals the eq. 14 criterion written out") {
+  std::mt19937 rng(2);
+  for (int trial = 0; trial < 20; ++trial) {
+    // Arbitrary (also non-matching) rotations: the identity is algebraic, it needs no A = M·B·Mᵀ.
+    const std::vector<Eigen::Matrix3d> a = randomStates(rng, 3, 0.0, 180.0), b = randomStates(rng, 3, 0.0, 180.0);
+    const detail::MisalignmentQuartic quartic(a, b);
+    const auto& mono = detail::QuarticMonomials::get();
+    std::uniform_real_distribution<double> angle(0.0, kPi);
+    const double theta = angle(rng);
+    const Eigen::Vector3d u = test::randomUnitVector<double>(rng);
+    const double c = std::cos(theta / 2), s = std::sin(theta / 2);
+    double j = 0.0;
+    for (int p = 0; p <= 4; ++p) {
+      double h = 0.0;
+      for (std::size_t t = 0; t < mono.exponents[static_cast<std::size_t>(p)].size(); ++t) {
+        const auto& e = mono.exponents[static_cast<std::size_t>(p)][t];
+        h += quartic.coef[static_cast<std::size_t>(p)][t] * std::pow(u.x(), e[0]) * std::pow(u.y(), e[1]) *
+             std::pow(u.z(), e[2]);
+      }
+      j += std::pow(c, 4 - p) * std::pow(s, p) * h;
+    }
+    const Eigen::Matrix3d r = expMatrix(Eigen::Vector3d(theta * u));
+    CHECK(std::abs(j - detail::misalignmentCriterion(r, a, b)) < 1e-12);
+  }
+}
+
+// ----------------------------------------------------------------------------- brute force
+
+TEST_CASE_TEMPLATE("bruteForce recovers a misalignment on the paper's grid exactly", S, float, double) {
+  std::mt19937 rng(3);
+  const MisalignmentSearch<S> ms;
+  CHECK(ms.gridSize() == 101u * 68920u);
+  // Grid points away from the degenerate small angles, where neighbouring candidates are far apart.
+  const int cases[][4] = {{60, 26, 10, 36}, {100, 0, 40, 20}, {37, 33, 21, 5}};
+  for (const auto& cs : cases) {
+    const Eigen::Matrix3d m = gridRotation(cs[0], cs[1], cs[2], cs[3]);
+    std::vector<Mat3<S>> a, b;
+    makeStates<S>(m, randomStates(rng, 3), a, b);
+    const MisalignmentResult<S> r = ms.bruteForce(a, b);
+    CAPTURE(cs[0]);
+    CHECK_FALSE(r.cancelled);
+    CHECK(r.candidates == ms.gridSize());
+    CHECK(r.gridAngleDeg == doctest::Approx(cs[0] * 0.05).epsilon(1e-6));
+    const Eigen::Vector3d axis =
+        Eigen::Vector3d((cs[1] - 20) / 20.0, (cs[2] - 20) / 20.0, (cs[3] - 20) / 20.0).normalized();
+    // Exact: the very candidate (an axis that is a multiple of it, e.g. (0.3,0,0.8) and (0.15,0,0.4), is the same).
+    IMUJOINT_CHECK_NEAR(r.gridAxis, axis.cast<S>(), test::tol<S>(1e-12, 1e-6));
+    IMUJOINT_CHECK_NEAR(r.rotation, m.cast<S>(), test::tol<S>(1e-12, 1e-6));
+    CHECK(static_cast<double>(r.residual) < test::tol<S>(1e-24, 1e-9) * 1e12);  // rounding only
+    CHECK(r.warning.empty());
+  }
+}
+
+TEST_CASE("bruteForce equals a plain first-minimum loop over a small grid (off-grid, noisy states)") {
+  std::mt19937 rng(4);
+  MisalignmentSearchParams p;
+  p.maxAngleDeg = 4.0;
+  p.angleStepDeg = 0.5;
+  p.axisStep = 0.25;
+  const MisalignmentSearchd ms(p);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::Matrix3d m = randomRotation<double>(rng, 1.0, 4.0);
+    std::vector<Eigen::Matrix3d> a, b;
+    makeStates<double>(m, randomStates(rng, 3), a, b);
+    for (auto& as : a) as = as * randomRotation<double>(rng, 0.0, 0.3);  // noise: no exact minimum anywhere
+    // The paper's loop: angle outermost, then x, y, z; strict < keeps the first minimum.
+    double best = std::numeric_limits<double>::infinity();
+    Eigen::Matrix3d bestR = Eigen::Matrix3d::Identity();
+    for (int k = 0; k <= 8; ++k)
+      for (int i = 0; i <= 8; ++i)
+        for (int j = 0; j <= 8; ++j)
+          for (int l = 0; l <= 8; ++l) {
+            if (i == 4 && j == 4 && l == 4) continue;
+            const Eigen::Vector3d u = Eigen::Vector3d((i - 4) / 4.0, (j - 4) / 4.0, (l - 4) / 4.0).normalized();
+            const Eigen::Matrix3d r = Eigen::AngleAxisd(k * 0.5 * kRadPerDeg, u).toRotationMatrix();
+            double crit = 0.0;
+            for (std::size_t s = 0; s < a.size(); ++s) crit += (a[s] - r * b[s] * r.transpose()).squaredNorm();
+            if (crit < best) {
+              best = crit;
+              bestR = r;
+            }
+          }
+    const MisalignmentResultd r = ms.bruteForce(a, b);
+    CHECK(r.candidates == 9u * (9u * 9u * 9u - 1u));
+    CHECK(r.residual == doctest::Approx(best).epsilon(1e-12));
+    // Duplicate rotations (u and 2u) may tie to rounding; the rotation is the same.
+    IMUJOINT_CHECK_NEAR(r.rotation, bestR, 1e-12);
+  }
+}
+
+TEST_CASE("bruteForce: the first minimum in loop order wins an exact tie, on any number of threads") {
+  // M = I: the minimum is at angle 0, where all 68,920 axes give exactly the identity and the same criterion
+  // (the angle-0 terms of the quartic are multiplied by sin 0 = 0 exactly). The first of them in the loop order
+  // (angle, x, y, z) is the axis (−1, −1, −1)/√3.
+  std::mt19937 rng(5);
+  std::vector<Eigen::Matrix3d> a, b;
+  makeStates<double>(Eigen::Matrix3d::Identity(), randomStates(rng, 3), a, b);
+  for (unsigned threads : {1u, 2u, 3u, 7u}) {
+    MisalignmentSearchParams p;
+    p.threads = threads;
+    const MisalignmentResultd r = MisalignmentSearchd(p).bruteForce(a, b);
+    CAPTURE(threads);
+    CHECK(r.gridAngleDeg == 0.0);
+    IMUJOINT_CHECK_NEAR(r.gridAxis, Eigen::Vector3d(-1, -1, -1).normalized(), 1e-15);
+    CHECK(r.rotation == Eigen::Matrix3d::Identity());
+  }
+}
+
+TEST_CASE("bruteForce gives the same candidate on 1, 2 and 5 threads (noisy states)") {
+  std::mt19937 rng(6);
+  std::vector<Eigen::Matrix3d> a, b;
+  makeStates<double>(randomRotation<double>(rng, 1.0, 4.0), randomStates(rng, 3), a, b);
+  for (auto& as : a) as = as * randomRotation<double>(rng, 0.0, 0.5);
+  MisalignmentSearchParams p;
+  p.threads = 1;
+  const MisalignmentResultd one = MisalignmentSearchd(p).bruteForce(a, b);
+  for (unsigned threads : {2u, 5u}) {
+    p.threads = threads;
+    const MisalignmentResultd r = MisalignmentSearchd(p).bruteForce(a, b);
+    CHECK(r.rotation == one.rotation);
+    CHECK(r.residual == one.residual);
+    CHECK(r.gridAngleDeg == one.gridAngleDeg);
+  }
+}
