@@ -192,3 +192,172 @@ TEST_CASE("bruteForce gives the same candidate on 1, 2 and 5 threads (noisy stat
     CHECK(r.gridAngleDeg == one.gridAngleDeg);
   }
 }
+
+// ----------------------------------------------------------------------------- closed form
+
+TEST_CASE_TEMPLATE("closedForm recovers any misalignment from noise-free states", S, float, double) {
+  std::mt19937 rng(7);
+  const MisalignmentSearch<S> ms;
+  const double eps = std::numeric_limits<S>::epsilon();
+  double worst = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const int states = 2 + trial % 4;
+    const Eigen::Matrix3d m = randomRotation<double>(rng, 0.0, trial % 10 == 0 ? 179.0 : 30.0);
+    std::vector<Mat3<S>> a, b;
+    makeStates<S>(m, randomStates(rng, states, 20.0, 170.0), a, b);
+    const MisalignmentResult<S> r = ms.closedForm(a, b);
+    const double err = distanceDeg(r.rotation, Mat3<S>(m.cast<S>()));
+    CAPTURE(trial);
+    CAPTURE(r.conditioning);
+    CHECK(err <= 0.01);  // the issue's target
+    // Rounding: casting A, B to S moves each state's model residual by ≤ 3·eps (9 entries ≤ eps/2 each, for A
+    // and for B), and evaluating R·B·Rᵀ − A in S adds ≤ ~7·eps: √J(M) ≤ 10·eps·√states. With J(R) ≤ J(M) and
+    // √J(R) ≥ √(δᵀNδ) − √J(M):  |δ| ≤ 2·10·eps·√states / √λ_min.
+    if (r.conditioning > S(0.1)) {
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(r.normalMatrix.template cast<double>());
+      const double bound = 2.0 * 10.0 * eps * std::sqrt(static_cast<double>(states)) / std::sqrt(eig.eigenvalues()(0));
+      CHECK(err * kRadPerDeg <= bound);
+      worst = std::max(worst, err);
+    }
+    CHECK(r.warning.empty() == (r.conditioning >= S(0.1)));
+  }
+  MESSAGE("closed form, noise-free, worst error " << worst << " deg");
+}
+
+TEST_CASE("closedForm handles a held state turned by almost 180°") {
+  std::mt19937 rng(8);
+  const MisalignmentSearchd ms;
+  for (double angle : {179.0, 179.9, 180.0}) {
+    const Eigen::Matrix3d m = randomRotation<double>(rng, 2.0, 4.0);
+    std::vector<Eigen::Matrix3d> b = randomStates(rng, 2);
+    b.push_back(expMatrix(Eigen::Vector3d(angle * kRadPerDeg * test::randomUnitVector<double>(rng))));
+    std::vector<Eigen::Matrix3d> a, bb;
+    makeStates<double>(m, b, a, bb);
+    CAPTURE(angle);
+    CHECK(distanceDeg(ms.closedForm(a, bb).rotation, m) <= 1e-9);
+  }
+}
+
+TEST_CASE("closedForm is at least as good as the grid; both recover the truth within the noise bound") {
+  std::mt19937 rng(9);
+  const MisalignmentSearchd ms;
+  for (int trial = 0; trial < 4; ++trial) {
+    const Eigen::Matrix3d m = randomRotation<double>(rng, 1.0, 4.0);
+    std::vector<Eigen::Matrix3d> a, b;
+    makeStates<double>(m, randomStates(rng, 3), a, b);
+    for (auto& as : a) as = as * randomRotation<double>(rng, 0.05, 0.2);
+    const MisalignmentResultd c = ms.closedForm(a, b), g = ms.bruteForce(a, b);
+    // The closed form minimises the same criterion over all rotations, the grid over a subset.
+    CHECK(c.residual <= g.residual + 1e-12);
+    // Truth: J(M) is the noise; J(R) ≤ J(M) and √J(R) ≥ √(δᵀNδ) − √J(M) give |δ| ≤ 2·√(J(M)/λ_min)
+    // to first order (10 % slack for the second-order terms at these sub-degree δ).
+    const double jm = detail::misalignmentCriterion(m, a, b);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c.normalMatrix);
+    const double bound = 1.1 * 2.0 * std::sqrt(jm / eig.eigenvalues()(0)) * kDegPerRad;
+    CHECK(distanceDeg(c.rotation, m) <= bound);
+    // The grid adds at most its spacing d (0.025° in angle + 4°·0.0354 in axis), seen through λ_max/λ_min.
+    const double d = (0.025 + 4.0 * 0.0354 * kDegPerRad * kRadPerDeg) * kRadPerDeg;
+    const double gridBound =
+        1.1 * (2.0 * std::sqrt(jm) + std::sqrt(eig.eigenvalues()(2)) * d) / std::sqrt(eig.eigenvalues()(0)) * kDegPerRad;
+    CHECK(distanceDeg(g.rotation, m) <= gridBound);
+  }
+}
+
+TEST_CASE("conditioning: sin(φ/2) for two axes at φ, 1 for three perpendicular axes, warning when parallel") {
+  const MisalignmentSearchd ms;
+  const Eigen::Matrix3d m = gridRotation(60, 26, 10, 36);  // on the grid: both solvers reach J = 0
+  auto states = [&](const std::vector<Eigen::Vector3d>& axes, double angleDeg) {
+    std::vector<Eigen::Matrix3d> b, a, bb;
+    for (const auto& ax : axes) b.push_back(expMatrix(Eigen::Vector3d(angleDeg * kRadPerDeg * ax.normalized())));
+    makeStates<double>(m, b, a, bb);
+    return std::make_pair(a, bb);
+  };
+  for (double phi : {60.0, 30.0, 5.0, 0.0}) {
+    const Eigen::Vector3d a1(1, 0, 0), a2(std::cos(phi * kRadPerDeg), std::sin(phi * kRadPerDeg), 0);
+    const auto [a, b] = states({a1, a2}, 50.0);
+    for (const MisalignmentResultd& r : {ms.closedForm(a, b), ms.bruteForce(a, b)}) {
+      CAPTURE(phi);
+      // sqrt of a rounded λ_min: absolute error up to sqrt(eps·λ_max/λ_max) ≈ 1.5e-8 near 0.
+      CHECK(std::abs(r.conditioning - std::sin(phi / 2 * kRadPerDeg)) <= 1e-7);
+      CHECK(r.warning.empty() == (std::sin(phi / 2 * kRadPerDeg) >= 0.1));
+      if (!r.warning.empty()) CHECK(r.warning.find("nearly parallel") != std::string::npos);
+      CHECK(r.residual <= 1e-20);  // still a minimiser (rounding only), only not unique
+    }
+  }
+  const auto [a, b] = states({{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, 70.0);
+  CHECK(ms.closedForm(a, b).conditioning == doctest::Approx(1.0).epsilon(1e-9));
+}
+
+// ----------------------------------------------------------------------------- bad input
+
+TEST_CASE_TEMPLATE("bad input raises a clear imujoint::Error and changes nothing", S, float, double) {
+  std::mt19937 rng(10);
+  const MisalignmentSearch<S> ms;
+  std::vector<Mat3<S>> a, b;
+  makeStates<S>(randomRotation<double>(rng, 1.0, 4.0), randomStates(rng, 3), a, b);
+  const auto a0 = a, b0 = b;
+  auto both = [&](const std::vector<Mat3<S>>& x, const std::vector<Mat3<S>>& y, const char* msg) {
+    CHECK_THROWS_WITH_AS(ms.closedForm(x, y), doctest::Contains(msg), Error);
+    CHECK_THROWS_WITH_AS(ms.bruteForce(x, y), doctest::Contains(msg), Error);
+  };
+  both({a[0]}, {b[0]}, "1 held states, expected at least 2");
+  both({}, {}, "0 held states, expected at least 2");
+  both(a, {b[0], b[1]}, "A has 3 states and B has 2");
+  auto scaled = a;
+  scaled[1] *= S(1.01);
+  both(scaled, b, "A[1]: not a rotation matrix");
+  auto reflected = b;
+  reflected[0].col(2) *= S(-1);
+  both(a, reflected, "B[0]: not a rotation matrix");
+  auto withNan = a;
+  withNan[2](1, 0) = std::numeric_limits<S>::quiet_NaN();
+  both(withNan, b, "A[2]: non-finite entry");
+  CHECK(a == a0);
+  CHECK(b == b0);
+  MisalignmentSearchParams p;
+  p.axisStep = 0.03;
+  CHECK_THROWS_WITH_AS(MisalignmentSearch<S>{p}, doctest::Contains("axisStep"), Error);
+  p = {};
+  p.angleStepDeg = 0.0;
+  CHECK_THROWS_WITH_AS(MisalignmentSearch<S>{p}, doctest::Contains("angleStepDeg"), Error);
+  CHECK_THROWS_WITH_AS(compensateOpticalSeries(b, Mat3<S>(scaled[1])), doctest::Contains("rMiss[0]: not a rotation"),
+                       Error);
+}
+
+// ----------------------------------------------------------------------------- progress, cancellation
+
+TEST_CASE("bruteForce reports progress from the calling thread and can be cancelled") {
+  std::mt19937 rng(11);
+  std::vector<Eigen::Matrix3d> a, b;
+  makeStates<double>(randomRotation<double>(rng, 1.0, 4.0), randomStates(rng, 3), a, b);
+  const std::thread::id caller = std::this_thread::get_id();
+  std::vector<double> fractions;
+  bool otherThread = false;
+  MisalignmentSearchParams p;
+  p.threads = 2;
+  p.progressIntervalSeconds = 0.0;
+  p.progress = [&](double f) {
+    otherThread = otherThread || std::this_thread::get_id() != caller;
+    fractions.push_back(f);
+    return true;
+  };
+  const MisalignmentSearchd ms(p);
+  const MisalignmentResultd full = ms.bruteForce(a, b);
+  CHECK_FALSE(full.cancelled);
+  CHECK_FALSE(otherThread);
+  REQUIRE(fractions.size() >= 2);
+  CHECK(fractions.back() == 1.0);
+  for (std::size_t i = 1; i < fractions.size(); ++i) CHECK(fractions[i] >= fractions[i - 1]);
+  CHECK(fractions.front() > 0.0);
+
+  // Cancel at the first call: the search stops early and says so.
+  p.progress = [](double) { return false; };
+  const MisalignmentResultd stopped = MisalignmentSearchd(p).bruteForce(a, b);
+  CHECK(stopped.cancelled);
+  CHECK(stopped.candidates < ms.gridSize());
+  CHECK((stopped.rotation.transpose() * stopped.rotation - Eigen::Matrix3d::Identity()).norm() < 1e-12);
+
+  // A throwing callback: the exception reaches the caller, the workers are joined.
+  p.progress = [](double) -> bool { throw std::runtime_error("stop here"); };
+  CHECK_THROWS_WITH_AS(MisalignmentSearchd(p).bruteForce(a, b), "stop here", std::runtime_error);
+}
