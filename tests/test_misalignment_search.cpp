@@ -361,3 +361,192 @@ TEST_CASE("bruteForce reports progress from the calling thread and can be cancel
   p.progress = [](double) -> bool { throw std::runtime_error("stop here"); };
   CHECK_THROWS_WITH_AS(MisalignmentSearchd(p).bruteForce(a, b), "stop here", std::runtime_error);
 }
+
+// ----------------------------------------------------------------------------- compensation (eq. 15)
+
+TEST_CASE("compensateOptical: right multiplication removes the knee-angle error, eq. 15 leaves all of it") {
+  // Random poses: thigh IMU R_t Haar-uniform, knee rotation X about a uniform axis by 20–160°, R_s = R_t·X;
+  // rigid bodies O = R·M with random offsets M of 1–4°. Knee angle 180° − angle(R_tᵀ·R_s).
+  //
+  // What to expect (derived): uncorrected, angle(O_tᵀ·O_s) = angle(X·F) with F = M_s·M_tᵀ; with eq. 15,
+  // angle((M_t·R_t)ᵀ·(M_s·R_s)) = angle(Y·E) with Y = R_t·X·R_tᵀ, E = M_tᵀ·M_s. X and Y have the same angle
+  // and uniformly distributed axes independent of the offsets, and E, F have the same angle, so by rotational
+  // symmetry the two errors have the same distribution: eq. 15 removes nothing on average. Right multiplication
+  // gives O·Mᵀ = R exactly (error = rounding).
+  std::mt19937 rng(12);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const int n = 2000;
+  std::vector<double> eU, e15, eR;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Matrix3d rt =
+        Eigen::Quaterniond(Eigen::Vector4d(normal(rng), normal(rng), normal(rng), normal(rng)).normalized())
+            .toRotationMatrix();
+    const Eigen::Matrix3d x = randomRotation<double>(rng, 20.0, 160.0);
+    const Eigen::Matrix3d rs = rt * x;
+    const Eigen::Matrix3d mt = randomRotation<double>(rng, 1.0, 4.0), ms = randomRotation<double>(rng, 1.0, 4.0);
+    const Eigen::Matrix3d ot = rt * mt, os = rs * ms;
+    const double truth = 180.0 - rotationAngle(x) * kDegPerRad;
+    auto knee = [](const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+      return 180.0 - rotationAngle(Eigen::Matrix3d(a.transpose() * b)) * kDegPerRad;
+    };
+    eU.push_back(std::abs(knee(ot, os) - truth));
+    e15.push_back(std::abs(knee(compensateOptical(ot, mt, Compensation::PaperEq15),
+                                compensateOptical(os, ms, Compensation::PaperEq15)) - truth));
+    eR.push_back(std::abs(knee(compensateOptical(ot, mt), compensateOptical(os, ms)) - truth));
+  }
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return s / static_cast<double>(v.size());
+  };
+  auto variance = [&](const std::vector<double>& v) {
+    const double m = mean(v);
+    double s = 0;
+    for (double x : v) s += (x - m) * (x - m);
+    return s / static_cast<double>(v.size() - 1);
+  };
+  const double mU = mean(eU), m15 = mean(e15), mR = mean(eR);
+  MESSAGE("knee-angle error, mean over " << n << " poses: uncorrected " << mU << " deg, eq. 15 " << m15
+                                         << " deg, right-multiplied " << mR << " deg");
+  CHECK(*std::max_element(eR.begin(), eR.end()) <= 1e-9);  // rounding of a few eps rad
+  // Same distribution: the means agree within 5 standard errors of their difference (conservative: the
+  // variances add).
+  CHECK(std::abs(m15 - mU) <= 5.0 * std::sqrt((variance(e15) + variance(eU)) / n));
+  CHECK(m15 > 0.5);  // and that error is degrees, not rounding: E ≈ E|d|/2 with |d| the 1–4° + 1–4° offsets
+}
+
+TEST_CASE("compensateOpticalSeries keeps occluded frames NaN") {
+  std::mt19937 rng(13);
+  const Eigen::Matrix3d m = randomRotation<double>(rng, 1.0, 4.0);
+  std::vector<Eigen::Matrix3d> series = randomStates(rng, 3);
+  series[1].setConstant(std::numeric_limits<double>::quiet_NaN());
+  const auto out = compensateOpticalSeries(series, m);
+  REQUIRE(out.size() == 3);
+  CHECK(out[1].hasNaN());
+  IMUJOINT_CHECK_NEAR(out[0], Eigen::Matrix3d(series[0] * m.transpose()), 1e-15);
+  IMUJOINT_CHECK_NEAR(compensateOpticalSeries(series, m, Compensation::PaperEq15)[2],
+                      Eigen::Matrix3d(m * series[2] * m.transpose()), 1e-15);
+}
+
+// ----------------------------------------------------------------------------- held states, simulator
+
+namespace {
+
+sim::SessionParams shortSession() {
+  sim::SessionParams p;
+  p.protocol.pedallingMinutes = 0.05;  // only the alignment recording matters here
+  return p;
+}
+
+/// IMU clock (s since the recording start) from the device's epochs.
+std::vector<double> imuSeconds(const sim::ImuStream& g, std::int64_t startEpochMs) {
+  std::vector<double> t;
+  for (std::int64_t e : g.epochMs) t.push_back(static_cast<double>(e - startEpochMs) / 1000.0);
+  return t;
+}
+
+/// Optical clock mapped onto the IMU clock by the caller: the reference starts alignmentDelaySeconds after
+/// the IMUs (a protocol setting, not the truth; the 56 ppm drift, 2 ms over the recording, is ignored).
+std::vector<double> opticalSeconds(const sim::OpticalStream& o, double delay) {
+  std::vector<double> t;
+  for (double c : o.clockTime) t.push_back(c + delay);
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("scenario: the simulated misalignment is recovered from the simulated alignment recording") {
+  for (int variant = 0; variant < 2; ++variant) {
+    sim::SessionParams p = shortSession();
+    if (variant == 1) {  // ideal sensors, noise-free optics: only the integration is left
+      p.thigh = sim::ImuParams::ideal();
+      p.shank = sim::ImuParams::ideal();
+      p.optical.orientationNoiseDeg = 0.0;
+    }
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      const sim::Session s = sim::simulate(p, seed);
+      const sim::Recording& al = s.alignment;
+      for (int body = 0; body < 2; ++body) {
+        const sim::ImuStream& g = body == 0 ? al.thigh.gyro : al.shank.gyro;
+        const std::vector<Eigen::Matrix3d>& o = body == 0 ? al.reference.thigh : al.reference.shank;
+        const Eigen::Matrix3d m = body == 0 ? s.truth.thigh.misalignment : s.truth.shank.misalignment;
+        const HeldStates<double> hs = findHeldStates(imuSeconds(g, al.startEpochMs), g.values,
+                                                     opticalSeconds(al.reference, p.optical.alignmentDelaySeconds), o);
+        CAPTURE(variant);
+        CAPTURE(seed);
+        CAPTURE(body);
+        // Four holds, each averaging window inside the true hold.
+        REQUIRE(hs.holds.first.size() == 4);
+        REQUIRE(hs.imu.size() == 3);
+        for (std::size_t h = 0; h < 4; ++h) {
+          CHECK(hs.holds.start[h] >= s.truth.holdStart[h]);
+          CHECK(hs.holds.end[h] <= s.truth.holdEnd[h]);
+          CHECK(hs.opticalFrames[h] > 0);
+        }
+        const MisalignmentSearchd ms;
+        const MisalignmentResultd c = ms.closedForm(hs.imu, hs.optical), b = ms.bruteForce(hs.imu, hs.optical);
+        CHECK(c.warning.empty());
+        // Error bound from the states' own error at the true M (see the closed-form test above).
+        const double jm = detail::misalignmentCriterion(m, hs.imu, hs.optical);
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c.normalMatrix);
+        const double bound = 1.1 * 2.0 * std::sqrt(jm / eig.eigenvalues()(0)) * kDegPerRad;
+        const double d = (0.025 + 4.0 * 0.0354) * kRadPerDeg;
+        const double gridBound =
+            1.1 * (2.0 * std::sqrt(jm) + std::sqrt(eig.eigenvalues()(2)) * d) / std::sqrt(eig.eigenvalues()(0)) *
+            kDegPerRad;
+        const double errC = distanceDeg(c.rotation, m), errB = distanceDeg(b.rotation, m);
+        MESSAGE(std::string(variant == 0 ? "default sim" : "ideal sim") << " seed " << seed << (body == 0 ? " thigh" : " shank")
+                << ": |M| " << rotationAngle(m) * kDegPerRad << " deg, closed-form error " << errC
+                << " deg (bound " << bound << "), brute-force error " << errB << " deg (bound " << gridBound << ")");
+        CHECK(errC <= bound);
+        CHECK(errB <= gridBound);
+        CHECK(c.residual <= b.residual + 1e-12);
+        // Ideal sensors: the holds are exact up to the trapezoid integration of the jittered samples.
+        if (variant == 1) CHECK(errC <= 0.01);
+      }
+    }
+  }
+}
+
+TEST_CASE("findHeldStates: bad input raises imujoint::Error naming it") {
+  const sim::Session s = sim::simulate(shortSession(), 4);
+  const sim::Recording& al = s.alignment;
+  const std::vector<double> tg = imuSeconds(al.thigh.gyro, al.startEpochMs);
+  const std::vector<double> to = opticalSeconds(al.reference, 0.5);
+  const Samples3<double>& w = al.thigh.gyro.values;
+  const std::vector<Eigen::Matrix3d>& o = al.reference.thigh;
+  CHECK_NOTHROW(findHeldStates(tg, w, to, o));
+  std::vector<double> shortTime(tg.begin(), tg.end() - 1);
+  CHECK_THROWS_WITH_AS(findHeldStates(shortTime, w, to, o), doctest::Contains("expected one time per sample"), Error);
+  CHECK_THROWS_WITH_AS(findHeldStates(tg, w, std::vector<double>(to.begin(), to.end() - 1), o),
+                       doctest::Contains("expected one time per frame"), Error);
+  Samples3<double> nan = w;
+  nan(17, 1) = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH_AS(findHeldStates(tg, nan, to, o), doctest::Contains("gyro: non-finite value nan at sample 17"),
+                       Error);
+  std::vector<double> back = tg;
+  std::swap(back[5], back[6]);
+  CHECK_THROWS_WITH_AS(findHeldStates(back, w, to, o), doctest::Contains("gyroTime: time goes backwards"), Error);
+  // Moving from the first sample: no state 0.
+  Samples3<double> spinning = w;
+  spinning.col(2).array() += 1.0;
+  spinning.topRows(50).col(0).array() += 2.0;
+  CHECK_THROWS_WITH_AS(findHeldStates(tg, spinning, to, o), doctest::Contains("does not start still"), Error);
+  // The optical clock mapped wrongly (20 s late): holds without optical frames.
+  std::vector<double> late = to;
+  for (double& t : late) t += 20.0;
+  CHECK_THROWS_WITH_AS(findHeldStates(tg, w, late, o), doctest::Contains("has no usable optical frame"), Error);
+  HeldStateParams p;
+  p.expectedStates = 5;
+  CHECK_THROWS_WITH_AS(findHeldStates(tg, w, to, o, p), doctest::Contains("found 4 holds, expected"), Error);
+  p = {};
+  p.minHoldSeconds = 0.5;
+  CHECK_THROWS_WITH_AS(findHeldStates(tg, w, to, o, p), doctest::Contains("minHoldSeconds"), Error);
+  std::vector<Eigen::Matrix3d> bad = o;
+  for (std::size_t f = 0; f < bad.size(); ++f)
+    if (to[f] > 3.0 && bad[f].allFinite()) {
+      bad[f] *= 1.1;
+      break;
+    }
+  CHECK_THROWS_WITH_AS(findHeldStates(tg, w, to, bad, p = {}), doctest::Contains("not a rotation matrix"), Error);
+}

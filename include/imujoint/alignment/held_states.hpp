@@ -9,14 +9,14 @@
 /// held still in each for a few seconds. Works on recordings alone (no truth needed):
 /// 1. offset: mean gyro over the first `initialSeconds` (inside state 0);
 /// 2. holds: runs of samples with |ω − offset| < stillThreshold lasting at least minHoldSeconds; the first is
-///    state 0; the offset is then re-estimated as the mean over state 0 and the holds found again;
-/// 3. each hold is trimmed by marginSeconds at both ends (away from the turns, and a tolerance for the
-///    clock mapping between the IMU and the optical system);
-/// 4. the IMU orientation R(t) is integrated from the first sample (R = I) by SORA per sample interval,
+///    state 0; each hold is trimmed by marginSeconds at both ends (away from the slow ends of the turns, and a
+///    tolerance for the clock mapping between the IMU and the optical system); the offset is re-estimated as the
+///    mean over trimmed state 0 and the holds found again;
+/// 3. the IMU orientation R(t) is integrated from the first sample (R = I) by SORA per sample interval,
 ///    R_{k+1} = R_k·exp(ω̄_k·(t_{k+1} − t_k)), ω̄_k the trapezoid mean of ω_k and ω_{k+1} (or ω_k), offset removed;
-/// 5. per hold, the chordal mean of R(t) over the window (sum projected onto SO(3)) and the chordal mean of the
+/// 4. per hold, the chordal mean of R(t) over the window (sum projected onto SO(3)) and the chordal mean of the
 ///    optical frames inside the same window (occluded, non-finite frames skipped);
-/// 6. A[s] = R̄_0ᵀ·R̄_s, B[s] = Ō_0ᵀ·Ō_s for s = 1..S−1.
+/// 5. A[s] = R̄_0ᵀ·R̄_s, B[s] = Ō_0ᵀ·Ō_s for s = 1..S−1.
 /// The chordal mean commutes with a fixed right factor (mean(R·M) = mean(R)·M), so averaging keeps
 /// A[s] = M·B[s]·Mᵀ exact when the IMU and optical windows cover the same motion.
 /// Times are in seconds, both on the IMU clock: the caller maps the optical clock onto it.
@@ -150,10 +150,18 @@ inline GyroHolds<typename Derived::Scalar> findGyroHolds(const std::vector<doubl
   IMUJOINT_CHECK(!holds.first.empty() && holds.first[0] == 0, "findGyroHolds: the recording does not start still (no hold of >= ",
                  params.minHoldSeconds, " s with |ω − offset| < ", params.stillThreshold,
                  " rad/s from the first sample); expected state 0 at the start");
-  // Second pass with the offset over the whole of state 0.
+  // Second pass with the offset over state 0, trimmed like the averaging window (the untrimmed run ends in the
+  // slow start of the first turn, which would bias the offset).
   sum.setZero();
-  for (std::size_t k = holds.first[0]; k <= holds.last[0]; ++k) sum += gyro.row(static_cast<Eigen::Index>(k)).transpose();
-  offset = sum / static_cast<Scalar>(holds.last[0] - holds.first[0] + 1);
+  count = 0;
+  for (std::size_t k = holds.first[0]; k <= holds.last[0]; ++k)
+    if (gyroTime[k] >= holds.start[0] && gyroTime[k] <= holds.end[0]) {
+      sum += gyro.row(static_cast<Eigen::Index>(k)).transpose();
+      ++count;
+    }
+  IMUJOINT_CHECK(count > 0, "findGyroHolds: state 0 has no sample after trimming by marginSeconds = ",
+                 params.marginSeconds, " s");
+  offset = sum / static_cast<Scalar>(count);
   detail::stillRuns(gyroTime, gyro, offset, params, holds);
   holds.offset = offset;
   const std::size_t found = holds.first.size();
