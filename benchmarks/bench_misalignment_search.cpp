@@ -1,5 +1,6 @@
 // MisalignmentSearch: the paper's full brute-force grid (target <= 0.1 s on 2 cores) and the closed form
 // (target <= 5 µs per solve), on three noisy held states like an alignment recording's.
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -58,5 +59,35 @@ void BM_ClosedForm(benchmark::State& state) {
 }
 BENCHMARK_TEMPLATE(BM_ClosedForm, double)->Unit(benchmark::kMicrosecond);
 BENCHMARK_TEMPLATE(BM_ClosedForm, float)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+namespace {
+
+// Baseline for comparison: the plain candidate loop (rebuild R by Rodrigues, eq. 14 written out) on one
+// thread, over the x = 0 slice of the grid (1/41 of it); per-candidate time in items_per_second.
+void BM_PlainLoopBaseline(benchmark::State& state) {
+  const States<double> st;
+  double best = 0.0;
+  std::int64_t count = 0;
+  for (auto _ : state) {
+    best = std::numeric_limits<double>::infinity();
+    count = 0;
+    for (int k = 0; k <= 100; ++k)
+      for (int j = 0; j <= 40; ++j)
+        for (int l = 0; l <= 40; ++l) {
+          if (j == 20 && l == 20) continue;
+          const Eigen::Vector3d u = Eigen::Vector3d(0.0, (j - 20) / 20.0, (l - 20) / 20.0).normalized();
+          const Eigen::Matrix3d r = expMatrix(Eigen::Vector3d(k * 0.05 * kRadPerDeg * u));
+          double crit = 0.0;
+          for (std::size_t s = 0; s < st.a.size(); ++s) crit += (st.a[s] - r * st.b[s] * r.transpose()).squaredNorm();
+          best = crit < best ? crit : best;
+          ++count;
+        }
+    benchmark::DoNotOptimize(best);
+  }
+  state.SetItemsProcessed(state.iterations() * count);
+}
+BENCHMARK(BM_PlainLoopBaseline)->Unit(benchmark::kMillisecond);
 
 }  // namespace

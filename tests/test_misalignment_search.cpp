@@ -550,3 +550,52 @@ TEST_CASE("findHeldStates: bad input raises imujoint::Error naming it") {
     }
   CHECK_THROWS_WITH_AS(findHeldStates(tg, w, to, bad, p = {}), doctest::Contains("not a rotation matrix"), Error);
 }
+
+TEST_CASE("scenario: alignment recording → misalignment → compensated trial reference knee angle") {
+  sim::SessionParams p = shortSession();
+  p.protocol.pedallingMinutes = 0.2;
+  p.optical.orientationNoiseDeg = 0.0;  // isolate the misalignment
+  const sim::Session s = sim::simulate(p, 5);
+  const sim::TruthModel truth(s);
+  const sim::Recording& al = s.alignment;
+  const MisalignmentSearchd ms;
+  const std::vector<double> to = opticalSeconds(al.reference, p.optical.alignmentDelaySeconds);
+  auto estimate = [&](const sim::ImuRecording& imu, const std::vector<Eigen::Matrix3d>& optical) {
+    const HeldStates<double> hs = findHeldStates(imuSeconds(imu.gyro, al.startEpochMs), imu.gyro.values, to, optical);
+    return Eigen::Matrix3d(ms.closedForm(hs.imu, hs.optical).rotation);
+  };
+  const Eigen::Matrix3d mt = estimate(al.thigh, al.reference.thigh), msh = estimate(al.shank, al.reference.shank);
+  const double errT = distanceDeg(mt, s.truth.thigh.misalignment), errS = distanceDeg(msh, s.truth.shank.misalignment);
+
+  const sim::OpticalStream& ref = s.trial.reference;
+  double maxTrue = 0, maxEst = 0, sumU = 0, sum15 = 0, sumEst = 0;
+  int frames = 0;
+  auto knee = [](const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+    return 180.0 - rotationAngle(Eigen::Matrix3d(a.transpose() * b)) * kDegPerRad;
+  };
+  for (std::size_t f = 0; f < ref.time.size(); ++f) {
+    if (!ref.thigh[f].allFinite() || !ref.shank[f].allFinite()) continue;
+    const double k = truth.kneeImuDeg(ref.time[f]);  // the angle between the IMU frames
+    const Eigen::Matrix3d &ot = ref.thigh[f], &os = ref.shank[f];
+    const double eTrue = std::abs(knee(compensateOptical(ot, s.truth.thigh.misalignment),
+                                       compensateOptical(os, s.truth.shank.misalignment)) - k);
+    const double eEst = std::abs(knee(compensateOptical(ot, mt), compensateOptical(os, msh)) - k);
+    const double e15 = std::abs(knee(compensateOptical(ot, mt, Compensation::PaperEq15),
+                                     compensateOptical(os, msh, Compensation::PaperEq15)) - k);
+    maxTrue = std::max(maxTrue, eTrue);
+    maxEst = std::max(maxEst, eEst);
+    sumU += std::abs(knee(ot, os) - k);
+    sum15 += e15;
+    sumEst += eEst;
+    ++frames;
+  }
+  REQUIRE(frames > 1000);
+  MESSAGE("trial reference knee-angle error, mean over " << frames << " frames: uncorrected " << sumU / frames
+                                                         << " deg, eq. 15 (estimated M) " << sum15 / frames
+                                                         << " deg, right-multiplied (estimated M) " << sumEst / frames
+                                                         << " deg; misalignment estimate errors " << errT << ", "
+                                                         << errS << " deg");
+  CHECK(maxTrue <= 1e-9);  // the true M removes the error exactly (rounding)
+  // With the estimated M the knee angle is off by at most the two estimate errors (triangle inequality on SO(3)).
+  CHECK(maxEst <= errT + errS + 1e-9);
+}
