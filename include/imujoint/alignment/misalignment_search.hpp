@@ -171,15 +171,18 @@ inline Scalar misalignmentCriterion(const Mat3<Scalar>& r, const std::vector<Mat
   return j;
 }
 
-/// Gauss–Newton pieces at R: normal matrix N and half-gradient g of the criterion under R ← exp(δ)·R.
+/// Gauss–Newton pieces at R: normal matrix N and half-gradient g of the criterion under R ← exp(δ)·R;
+/// returns the criterion itself (eq. 14) at R.
 template <class Scalar>
-inline void misalignmentNormalEquations(const Mat3<Scalar>& r, const std::vector<Mat3<Scalar>>& a,
-                                        const std::vector<Mat3<Scalar>>& b, Mat3<Scalar>& n, Vec3<Scalar>& g) {
+inline Scalar misalignmentNormalEquations(const Mat3<Scalar>& r, const std::vector<Mat3<Scalar>>& a,
+                                          const std::vector<Mat3<Scalar>>& b, Mat3<Scalar>& n, Vec3<Scalar>& g) {
   n.setZero();
   g.setZero();
+  Scalar j = Scalar(0);
   for (std::size_t s = 0; s < a.size(); ++s) {
     const Mat3<Scalar> model = r * b[s] * r.transpose();
     const Mat3<Scalar> e = model - a[s];
+    j += e.squaredNorm();
     std::array<Mat3<Scalar>, 3> d;
     for (int k = 0; k < 3; ++k) {
       const Mat3<Scalar> ek = skew(Vec3<Scalar>::Unit(k));
@@ -193,6 +196,7 @@ inline void misalignmentNormalEquations(const Mat3<Scalar>& r, const std::vector
   }
   for (int k = 0; k < 3; ++k)
     for (int l = k + 1; l < 3; ++l) n(k, l) = n(l, k);
+  return j;
 }
 
 /// The homogeneous quadratic rotation matrix of a quaternion (w, x, y, z): |q|²·R(q/|q|).
@@ -353,25 +357,29 @@ public:
       for (std::size_t s = 0; s < n; ++s) h += va[s] * vb[s].transpose();
       r = wahba(h);
     }
-    // Gauss–Newton on eq. 14.
+    // Gauss–Newton on eq. 14; a step that does not lower the criterion (rounding level) is not taken.
     Result out;
     const Scalar tolerance = std::max(static_cast<Scalar>(params_.refinementTolerance),
                                       std::is_same_v<Scalar, float> ? Scalar(1e-6) : Scalar(0));
-    Scalar j = detail::misalignmentCriterion(r, a, b);
+    Mat3<Scalar> nm, nextN;
+    Vec3<Scalar> g, nextG;
+    Scalar j = detail::misalignmentNormalEquations(r, a, b, nm, g);
     for (int it = 0; it < params_.refinementIterations; ++it) {
-      Mat3<Scalar> nm;
-      Vec3<Scalar> g;
-      detail::misalignmentNormalEquations(r, a, b, nm, g);
       const Vec3<Scalar> step = -pseudoSolve(nm, g);
+      if (!(step.norm() > tolerance)) break;
       const Mat3<Scalar> next = expMatrix(step) * r;
-      const Scalar jn = detail::misalignmentCriterion(next, a, b);
-      if (!(jn <= j)) break;  // no progress (at rounding level): keep r
+      const Scalar jn = detail::misalignmentNormalEquations(next, a, b, nextN, nextG);
+      if (!(jn <= j)) break;
       r = next;
       j = jn;
+      nm = nextN;
+      g = nextG;
       out.iterations = it + 1;
-      if (step.norm() <= tolerance) break;
     }
-    finish(r, a, b, out);
+    out.rotation = r;
+    out.residual = j;
+    out.normalMatrix = nm;
+    finishConditioning(out);
     return out;
   }
 
@@ -611,10 +619,14 @@ private:
 
   void finish(const Mat3<Scalar>& r, const States& a, const States& b, Result& out) const {
     out.rotation = r;
-    out.residual = detail::misalignmentCriterion(r, a, b);
-    out.angleDeg = rotationAngle(r) * static_cast<Scalar>(kDegPerRad);
     Vec3<Scalar> g;
-    detail::misalignmentNormalEquations(r, a, b, out.normalMatrix, g);
+    out.residual = detail::misalignmentNormalEquations(r, a, b, out.normalMatrix, g);
+    finishConditioning(out);
+  }
+
+  /// angleDeg, conditioning and warning from out.rotation and out.normalMatrix.
+  void finishConditioning(Result& out) const {
+    out.angleDeg = rotationAngle(out.rotation) * static_cast<Scalar>(kDegPerRad);
     Eigen::SelfAdjointEigenSolver<Mat3<Scalar>> eig;
     eig.computeDirect(out.normalMatrix, Eigen::EigenvaluesOnly);
     const Scalar lo = std::max(eig.eigenvalues()(0), Scalar(0)), hi = eig.eigenvalues()(2);
