@@ -599,3 +599,29 @@ TEST_CASE("scenario: alignment recording → misalignment → compensated trial 
   // With the estimated M the knee angle is off by at most the two estimate errors (triangle inequality on SO(3)).
   CHECK(maxEst <= errT + errS + 1e-9);
 }
+
+TEST_CASE_TEMPLATE("findHeldStates in float agrees with double to the float integration's rounding", S, float, double) {
+  sim::SessionParams p = shortSession();
+  p.thigh = sim::ImuParams::ideal();
+  p.optical.orientationNoiseDeg = 0.0;
+  const sim::Session s = sim::simulate(p, 6);
+  const sim::Recording& al = s.alignment;
+  const std::vector<double> tg = imuSeconds(al.thigh.gyro, al.startEpochMs);
+  const std::vector<double> to = opticalSeconds(al.reference, p.optical.alignmentDelaySeconds);
+  std::vector<Mat3<S>> optical;
+  for (const auto& o : al.reference.thigh) optical.push_back(o.cast<S>());
+  const Samples3<S> gyro = al.thigh.gyro.values.cast<S>();
+  const HeldStates<S> hs = findHeldStates(tg, gyro, to, optical);
+  const HeldStates<double> hd = findHeldStates(tg, al.thigh.gyro.values, to, al.reference.thigh);
+  REQUIRE(hs.imu.size() == hd.imu.size());
+  // One normalised quaternion product per sample: rounding grows at most by ~2·eps per step (worst case,
+  // linear in the number of samples); averaging and projection add a few eps.
+  const double bound = 2.0 * static_cast<double>(tg.size()) * std::numeric_limits<S>::epsilon() + 1e-12;
+  for (std::size_t k = 0; k < hs.imu.size(); ++k) {
+    CHECK(distanceDeg(Mat3<double>(hs.imu[k].template cast<double>()), hd.imu[k]) * kRadPerDeg <= bound);
+    CHECK(distanceDeg(Mat3<double>(hs.optical[k].template cast<double>()), hd.optical[k]) * kRadPerDeg <= bound);
+  }
+  // And the misalignment from them, in S.
+  const MisalignmentResult<S> r = MisalignmentSearch<S>().closedForm(hs.imu, hs.optical);
+  CHECK(distanceDeg(Mat3<double>(r.rotation.template cast<double>()), s.truth.thigh.misalignment) <= 0.01);
+}
