@@ -172,30 +172,23 @@ inline Scalar misalignmentCriterion(const Mat3<Scalar>& r, const std::vector<Mat
 }
 
 /// Gauss–Newton pieces at R: normal matrix N and half-gradient g of the criterion under R ← exp(δ)·R;
-/// returns the criterion itself (eq. 14) at R.
+/// returns the criterion itself (eq. 14) at R. With the model M_s = R·B[s]·Rᵀ, E_s = M_s − A[s] and
+/// D_k = [e_k×, M_s]: g_k = Σ_s ⟨D_k, E_s⟩ = 2·vee(E_s·M_sᵀ − M_sᵀ·E_s)_k, and, M_s being a rotation
+/// ([δ×, M] = (δ − Mδ)×·M), N = Σ_s ⟨D_k, D_l⟩ = Σ_s 2·(2I − M_s − M_sᵀ).
 template <class Scalar>
 inline Scalar misalignmentNormalEquations(const Mat3<Scalar>& r, const std::vector<Mat3<Scalar>>& a,
                                           const std::vector<Mat3<Scalar>>& b, Mat3<Scalar>& n, Vec3<Scalar>& g) {
-  n.setZero();
+  Mat3<Scalar> sum = Mat3<Scalar>::Zero();
   g.setZero();
   Scalar j = Scalar(0);
   for (std::size_t s = 0; s < a.size(); ++s) {
     const Mat3<Scalar> model = r * b[s] * r.transpose();
     const Mat3<Scalar> e = model - a[s];
     j += e.squaredNorm();
-    std::array<Mat3<Scalar>, 3> d;
-    for (int k = 0; k < 3; ++k) {
-      const Mat3<Scalar> ek = skew(Vec3<Scalar>::Unit(k));
-      d[static_cast<std::size_t>(k)] = ek * model - model * ek;
-    }
-    for (int k = 0; k < 3; ++k) {
-      const auto ku = static_cast<std::size_t>(k);
-      g(k) += d[ku].cwiseProduct(e).sum();
-      for (int l = 0; l <= k; ++l) n(k, l) += d[ku].cwiseProduct(d[static_cast<std::size_t>(l)]).sum();
-    }
+    g += Scalar(2) * vee(Mat3<Scalar>(e * model.transpose() - model.transpose() * e));
+    sum += model;
   }
-  for (int k = 0; k < 3; ++k)
-    for (int l = k + 1; l < 3; ++l) n(k, l) = n(l, k);
+  n = Scalar(2) * (Scalar(2 * a.size()) * Mat3<Scalar>::Identity() - sum - sum.transpose());
   return j;
 }
 
