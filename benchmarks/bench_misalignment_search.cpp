@@ -91,3 +91,29 @@ void BM_PlainLoopBaseline(benchmark::State& state) {
 BENCHMARK(BM_PlainLoopBaseline)->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+#include <imujoint/sim.hpp>
+
+#include "imujoint/alignment/held_states.hpp"
+
+namespace {
+
+// findHeldStates on a simulated alignment recording (31 s, ~3,100 gyro samples, ~3,050 optical frames);
+// per gyro sample in items_per_second.
+void BM_FindHeldStates(benchmark::State& state) {
+  imujoint::sim::SessionParams p;
+  p.protocol.pedallingMinutes = 0.05;
+  const imujoint::sim::Session s = imujoint::sim::simulate(p, 1);
+  const imujoint::sim::Recording& al = s.alignment;
+  std::vector<double> tg, to;
+  for (std::int64_t e : al.thigh.gyro.epochMs) tg.push_back(static_cast<double>(e - al.startEpochMs) / 1000.0);
+  for (double c : al.reference.clockTime) to.push_back(c + p.optical.alignmentDelaySeconds);
+  for (auto _ : state) {
+    HeldStates<double> hs = findHeldStates(tg, al.thigh.gyro.values, to, al.reference.thigh);
+    benchmark::DoNotOptimize(hs);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(tg.size()));
+}
+BENCHMARK(BM_FindHeldStates)->Unit(benchmark::kMicrosecond);
+
+}  // namespace

@@ -21,7 +21,9 @@
 ///   and every entry of R is a quadratic form in the unit quaternion q = (cos θ/2, sin θ/2·u), so J is a fixed
 ///   quartic form in q (35 coefficients, computed once per call). With c = cos θ/2 and s = sin θ/2,
 ///   J(θ, u) = Σ_{p=0..4} c^(4−p)·s^p·h_p(u), where h_p is a degree-p polynomial in u: five numbers per axis,
-///   then five multiply–adds per candidate. Split over std::thread::hardware_concurrency() threads.
+///   then five multiply–adds per candidate (coefficients in double, the candidate loop in Scalar). Split over
+///   std::thread::hardware_concurrency() threads, in chunks of 1,024 axes taken from a shared counter; each
+///   thread keeps its own (value, index) minimum and the lexicographic merge gives the sequential answer.
 /// - closedForm(): the rotation vectors satisfy a[s] = M·b[s] (a = log A, b = log B), so Wahba's problem on the
 ///   pairs (SVD with the determinant fixed) gives M in closed form; then Gauss–Newton steps on the eq. 14 criterion
 ///   over so(3) (R ← exp(δ)·R). Not limited to 5°.
@@ -46,6 +48,7 @@
 #include <string>
 #include <thread>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
