@@ -83,6 +83,15 @@ struct HeldStates {
 
 namespace detail {
 
+/// Times finite and strictly increasing; names the first index that is not.
+inline void checkTimes(const std::vector<double>& t, const char* name) {
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    IMUJOINT_CHECK(std::isfinite(t[i]), name, ": non-finite time ", t[i], " at index ", i, "; expected seconds");
+    IMUJOINT_CHECK(i == 0 || t[i] > t[i - 1], name, ": time goes backwards or repeats at index ", i, " (", t[i - 1],
+                   " then ", t[i], "); expected strictly increasing times");
+  }
+}
+
 template <class Derived>
 inline void checkGyroSeries(const std::vector<double>& time, const Eigen::MatrixBase<Derived>& gyro, const char* fn) {
   IMUJOINT_CHECK(gyro.cols() == 3, fn, ": gyro has ", gyro.cols(), " columns, expected 3 (x, y, z in rad/s)");
@@ -90,9 +99,7 @@ inline void checkGyroSeries(const std::vector<double>& time, const Eigen::Matrix
                  " samples and gyroTime ", time.size(), "; expected one time per sample");
   IMUJOINT_CHECK(gyro.rows() >= 2, fn, ": gyro has ", gyro.rows(), " samples, expected at least 2");
   checkFinite(gyro, "gyro");
-  const Eigen::Map<const Eigen::VectorXd> t(time.data(), static_cast<Eigen::Index>(time.size()));
-  checkFinite(t, "gyroTime");
-  checkIncreasing(t, "gyroTime");
+  checkTimes(time, "gyroTime");
 }
 
 /// Still runs of |ω − offset| < threshold lasting >= minHoldSeconds.
@@ -187,11 +194,7 @@ inline HeldStates<typename Derived::Scalar> findHeldStates(const std::vector<dou
   using Scalar = typename Derived::Scalar;
   IMUJOINT_CHECK(optical.size() == opticalTime.size(), "findHeldStates: optical has ", optical.size(),
                  " frames and opticalTime ", opticalTime.size(), "; expected one time per frame");
-  {
-    const Eigen::Map<const Eigen::VectorXd> t(opticalTime.data(), static_cast<Eigen::Index>(opticalTime.size()));
-    detail::checkFinite(t, "opticalTime");
-    detail::checkIncreasing(t, "opticalTime");
-  }
+  detail::checkTimes(opticalTime, "opticalTime");
   HeldStates<Scalar> out;
   out.holds = findGyroHolds(gyroTime, gyro, params);
   const GyroHolds<Scalar>& h = out.holds;
