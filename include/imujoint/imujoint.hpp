@@ -9,4 +9,5 @@
 #include "imujoint/calibration.hpp"
 #include "imujoint/signal.hpp"
 #include "imujoint/joint.hpp"
+#include "imujoint/alignment.hpp"
 #include "imujoint/metrics.hpp"

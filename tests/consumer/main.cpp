@@ -3,7 +3,6 @@
 #include <imujoint/imujoint.hpp>
 #include <imujoint/io.hpp>
 #include <imujoint/sim.hpp>
-#include <imujoint/alignment/misalignment_search.hpp>  // until the umbrella includes it
 
 #include <algorithm>
 #include <cmath>
