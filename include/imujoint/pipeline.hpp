@@ -1,0 +1,6 @@
+#pragma once
+/// \file
+/// Umbrella of pipeline/: the parts composed into the paper's method (not part
+/// of imujoint.hpp: the pipeline sits above the parts).
+#include "imujoint/pipeline/knee_methods.hpp"
+#include "imujoint/pipeline/streaming_knee_angle.hpp"

@@ -1,0 +1,202 @@
+#pragma once
+/// \file
+/// The IMU side of the paper's method (docs/pipeline.md §2–4): from the two
+/// IMUs' accelerometer and gyroscope on one common grid to the knee angle per
+/// sample by three methods —
+///  - detrend: offset over Nc subtracted, gravity carried from g[0] (the mean
+///    accelerometer over Ns) by the SORA rotations (eq. 4), each component
+///    detrended keeping its start level, then eqs. 1–3;
+///  - imufilter: the paper's Kalman filter with the noise recipe of §2.2 on the
+///    offset-compensated gyro; each segment's orientation made relative to its
+///    first output and applied to g[0], then eqs. 1–3;
+///  - robust: RobustEskf on the raw gyro (it learns the offset itself), its up
+///    axis in eqs. 2–3 directly.
+/// The windows are found automatically (motion start, Nc per IMU inside the
+/// still part before it, Ns just before it) or given. Composition only: every
+/// step is a part of its own.
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "imujoint/calibration/windows.hpp"
+#include "imujoint/core/checks.hpp"
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/types.hpp"
+#include "imujoint/core/window_statistics.hpp"
+#include "imujoint/joint/segment_angles.hpp"
+#include "imujoint/orientation/gravity_tracker.hpp"
+#include "imujoint/orientation/imufilter_eskf.hpp"
+#include "imujoint/orientation/robust_eskf.hpp"
+#include "imujoint/signal/detrend.hpp"
+
+namespace imujoint {
+
+/// Both IMUs on one common grid, in the library's units (m/s², physical sign;
+/// rad/s), one row per sample, every series the same length.
+struct TwoImuRecording {
+  double rateHz = 100.0;     ///< [Hz] of the common grid. Default 100 (the paper's).
+  Samples3<double> thighAcc;   ///< [m/s²]
+  Samples3<double> thighGyro;  ///< [rad/s]
+  Samples3<double> shankAcc;   ///< [m/s²]
+  Samples3<double> shankGyro;  ///< [rad/s]
+
+  Eigen::Index size() const { return thighAcc.rows(); }
+  /// Throws imujoint::Error unless the four series are N×3, equally long, finite, and the rate is sane.
+  void validate() const {
+    IMUJOINT_CHECK(std::isfinite(rateHz) && rateHz >= 1.0 && rateHz <= 10000.0, "TwoImuRecording: rate ", rateHz,
+                   " Hz, expected 1..10000 Hz");
+    const Samples3<double>* series[4] = {&thighAcc, &thighGyro, &shankAcc, &shankGyro};
+    const char* names[4] = {"TwoImuRecording: thigh accelerometer", "TwoImuRecording: thigh gyroscope",
+                            "TwoImuRecording: shank accelerometer", "TwoImuRecording: shank gyroscope"};
+    for (int k = 0; k < 4; ++k) {
+      IMUJOINT_CHECK(series[k]->rows() == thighAcc.rows(), names[k], ": ", series[k]->rows(), " samples, expected ",
+                     thighAcc.rows(), " (every series on the same grid)");
+      detail::checkFinite(*series[k], names[k]);
+    }
+    IMUJOINT_CHECK(thighAcc.rows() >= 2, "TwoImuRecording: ", thighAcc.rows(), " samples, expected at least 2");
+  }
+};
+
+/// The calibration windows of a recording (row ranges of the common grid).
+struct KneeWindows {
+  Eigen::Index motionStart = 0;  ///< first sample of pedalling
+  Window ncThigh;                ///< gyro-offset window of the thigh IMU (Nc)
+  Window ncShank;                ///< gyro-offset window of the shank IMU (Nc)
+  Window ns;                     ///< initial-gravity window, stable for both IMUs (Ns); the knee angle starts at ns.end()
+};
+
+/// Parameters of the IMU side of the pipeline.
+struct KneeMethodsParams {
+  /// [samples] Nc length. Default 650 (paper §3.4: 6.5 s at 100 Hz); shortened to the still
+  /// part before the motion start when that is shorter (never below 2).
+  Eigen::Index ncLength = 650;
+  /// Ns search and motion detection (Ns length K = 20, thresholds in rad/s and m/s²).
+  StableWindowParams<double> stable{};
+  /// [samples] the detrend keeps the mean of this many leading samples. Default 200 (paper).
+  Eigen::Index detrendLevelSamples = kDetrendLevelSamples;
+  /// Parameters of the robust filter (orientation/robust_eskf.hpp).
+  RobustEskfParams<double> robust{};
+
+  void validate() const {
+    IMUJOINT_CHECK(ncLength >= 2, "KneeMethodsParams.ncLength = ", ncLength, ", expected >= 2 samples");
+    IMUJOINT_CHECK(detrendLevelSamples >= 1, "KneeMethodsParams.detrendLevelSamples = ", detrendLevelSamples,
+                   ", expected >= 1");
+    stable.validate();
+    robust.validate();
+  }
+};
+
+/// The knee angle by each method, per sample of the grid [deg]; NaN before windows.ns.end().
+struct KneeMethodAngles {
+  KneeWindows windows;
+  Vec3<double> thighGyroOffset = Vec3<double>::Zero();  ///< [rad/s] mean over Nc
+  Vec3<double> shankGyroOffset = Vec3<double>::Zero();  ///< [rad/s]
+  Series<double> detrendDeg;
+  Series<double> imufilterDeg;
+  Series<double> robustDeg;
+};
+
+/// The windows found automatically: motion start (either gyro above the motion
+/// threshold), Ns the last window stable for both IMUs before it, Nc per IMU the
+/// least-variance window of ncLength samples before Ns' start.
+inline KneeWindows findKneeWindows(const TwoImuRecording& r, const KneeMethodsParams& p = {}) {
+  p.validate();
+  r.validate();
+  KneeWindows w;
+  w.motionStart = detectMotionStart(r.thighGyro, r.shankGyro, p.stable);
+  w.ns = lastStableWindow(r.thighGyro, r.thighAcc, r.shankGyro, r.shankAcc, w.motionStart, p.stable);
+  // Nc lies in the still part; Ns ends it. A short still part gives a shorter Nc (offset noisier, still unbiased).
+  const Eigen::Index still = std::max<Eigen::Index>(w.ns.end(), 2);
+  const Eigen::Index length = std::min(p.ncLength, still);
+  w.ncThigh = leastVarianceWindow(r.thighGyro, length, 0, still);
+  w.ncShank = leastVarianceWindow(r.shankGyro, length, 0, still);
+  return w;
+}
+
+namespace detail {
+
+/// Knee angle [deg] from two gravity (or up) series with eqs. 1–3, NaN before `first`.
+template <class D1, class D2>
+Series<double> kneeDegFrom(const Eigen::MatrixBase<D1>& g1, const Eigen::MatrixBase<D2>& g2, Eigen::Index first,
+                           Eigen::Index n) {
+  Series<double> out = Series<double>::Constant(n, std::numeric_limits<double>::quiet_NaN());
+  out.tail(n - first) = jointAngles(g1, g2) * kDegPerRad;
+  return out;
+}
+
+/// Gravity in the body frame from an imufilter orientation series: O[n]ᵀ·O[0]·g0
+/// (the orientation relative to its first output, applied to g[0]; heading cancels).
+inline Samples3<double> relativeGravity(const OrientationBatch<double>& b, const Vec3<double>& g0) {
+  const Eigen::Index n = b.size();
+  Samples3<double> g(n, 3);
+  const Quat<double> q0(b.quaternions(0, 0), b.quaternions(0, 1), b.quaternions(0, 2), b.quaternions(0, 3));
+  const Vec3<double> global = q0 * g0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Quat<double> q(b.quaternions(i, 0), b.quaternions(i, 1), b.quaternions(i, 2), b.quaternions(i, 3));
+    g.row(i) = (q.conjugate() * global).transpose();
+  }
+  return g;
+}
+
+}  // namespace detail
+
+/// Throws unless every window lies inside n samples and Nc/Ns are long enough.
+inline void checkWindowsFit(const KneeWindows& w, Eigen::Index n) {
+  const Window* ws[3] = {&w.ncThigh, &w.ncShank, &w.ns};
+  const char* names[3] = {"KneeWindows.ncThigh", "KneeWindows.ncShank", "KneeWindows.ns"};
+  for (int k = 0; k < 3; ++k)
+    IMUJOINT_CHECK(ws[k]->start >= 0 && ws[k]->length >= 2 && ws[k]->end() <= n, names[k], " = [", ws[k]->start,
+                   ", ", ws[k]->end(), "): expected at least 2 samples inside the ", n, " of the recording");
+  IMUJOINT_CHECK(w.ns.end() + 2 <= n, "KneeWindows.ns ends at ", w.ns.end(), " of ", n,
+                 " samples: expected at least 2 samples of pedalling after it");
+}
+
+
+/// The three methods on one recording; `windows` overrides the automatic search.
+inline KneeMethodAngles kneeMethodAngles(const TwoImuRecording& r, const KneeMethodsParams& p = {},
+                                         const std::optional<KneeWindows>& windows = std::nullopt) {
+  p.validate();
+  r.validate();
+  KneeMethodAngles out;
+  out.windows = windows ? *windows : findKneeWindows(r, p);
+  const KneeWindows& w = out.windows;
+  const Eigen::Index n = r.size();
+  checkWindowsFit(w, n);
+  const double ts = 1.0 / r.rateHz;
+  out.thighGyroOffset = windowMean(r.thighGyro, w.ncThigh);
+  out.shankGyroOffset = windowMean(r.shankGyro, w.ncShank);
+  const Eigen::Index first = w.ns.end(), m = n - first;
+  const Samples3<double> thighGyro = r.thighGyro.rowwise() - out.thighGyroOffset.transpose();
+  const Samples3<double> shankGyro = r.shankGyro.rowwise() - out.shankGyroOffset.transpose();
+  const Vec3<double> g0Thigh = windowMean(r.thighAcc, w.ns), g0Shank = windowMean(r.shankAcc, w.ns);
+
+  // Method 1 (§3): g[n+1] = g[n]·R[n] from g[0], n = 1 the sample after Ns; detrend; eqs. 1–3.
+  GravityTracker<double> thighTracker(ts), shankTracker(ts);
+  thighTracker.reset(g0Thigh);
+  shankTracker.reset(g0Shank);
+  const Eigen::Index level = std::min(p.detrendLevelSamples, m);
+  const Samples3<double> g1 = detrend(thighTracker.track(thighGyro.bottomRows(m)), level);
+  const Samples3<double> g2 = detrend(shankTracker.track(shankGyro.bottomRows(m)), level);
+  out.detrendDeg = detail::kneeDegFrom(g1, g2, first, n);
+
+  // Method 2 (§2.2): imufilter with the paper's noise recipe, per IMU, from the sample after Ns.
+  const Window cycling{first, m};
+  auto imufilterGravity = [&](const Samples3<double>& gyro, const Samples3<double>& acc, const Window& nc,
+                              const Vec3<double>& g0) {
+    ImufilterEskf<double> f(imufilterParamsFromWindows(gyro, acc, nc, cycling), ts);
+    return detail::relativeGravity(f.batch(gyro.bottomRows(m), acc.bottomRows(m)), g0);
+  };
+  out.imufilterDeg = detail::kneeDegFrom(imufilterGravity(thighGyro, r.thighAcc, w.ncThigh, g0Thigh),
+                                         imufilterGravity(shankGyro, r.shankAcc, w.ncShank, g0Shank), first, n);
+
+  // Robust: the whole recording (the still part teaches it the offset), raw gyro; up axis into eqs. 2–3.
+  RobustEskf<double> thighFilter(p.robust, ts), shankFilter(p.robust, ts);
+  const auto thighUp = thighFilter.batch(r.thighGyro, r.thighAcc).up;
+  const auto shankUp = shankFilter.batch(r.shankGyro, r.shankAcc).up;
+  out.robustDeg = detail::kneeDegFrom(thighUp.bottomRows(m), shankUp.bottomRows(m), first, n);
+  return out;
+}
+
+}  // namespace imujoint

@@ -1,0 +1,58 @@
+#pragma once
+/// \file
+/// StreamingKneeAngle: the knee angle one sample pair at a time, with no
+/// look-ahead, for a display on the handlebar. Two RobustEskf filters (thigh,
+/// shank) on the raw gyro, their up axes in eqs. 1–3. It is the robust method of
+/// pipeline/knee_methods.hpp sample by sample: fed the same samples from the
+/// start of the recording, it returns the same angles, to the bit. Per call: two
+/// filter steps and two atans; no allocation, no exceptions.
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Core>
+
+#include "imujoint/core/types.hpp"
+#include "imujoint/joint/segment_angles.hpp"
+#include "imujoint/orientation/robust_eskf.hpp"
+
+namespace imujoint {
+
+template <class Scalar>
+class StreamingKneeAngle {
+public:
+  using Params = RobustEskfParams<Scalar>;
+
+  /// sampleTime: seconds between sample pairs (finite, > 0); params of both filters.
+  explicit StreamingKneeAngle(Scalar sampleTime, const Params& params = Params{})
+      : thigh_(params, sampleTime), shank_(params, sampleTime) {}
+
+  /// One sample pair (gyro rad/s, accelerometer m/s², physical sign, body frames).
+  /// Returns the knee angle α = π − β − γ in rad (eqs. 1–3), NaN until both filters started.
+  template <class D1, class D2, class D3, class D4>
+  Scalar update(const Eigen::MatrixBase<D1>& thighGyro, const Eigen::MatrixBase<D2>& thighAcc,
+                const Eigen::MatrixBase<D3>& shankGyro, const Eigen::MatrixBase<D4>& shankAcc) {
+    thigh_.update(thighGyro, thighAcc);
+    shank_.update(shankGyro, shankAcc);
+    return angle();
+  }
+
+  /// The knee angle after the last update (rad), NaN until both filters started.
+  Scalar angle() const {
+    if (!(thigh_.initialised() && shank_.initialised())) return std::numeric_limits<Scalar>::quiet_NaN();
+    return jointAngle<Scalar>(thigh_.up(), shank_.up());
+  }
+  void reset() {
+    thigh_.reset();
+    shank_.reset();
+  }
+  const RobustEskf<Scalar>& thigh() const { return thigh_; }
+  const RobustEskf<Scalar>& shank() const { return shank_; }
+
+private:
+  RobustEskf<Scalar> thigh_, shank_;
+};
+
+using StreamingKneeAnglef = StreamingKneeAngle<float>;
+using StreamingKneeAngled = StreamingKneeAngle<double>;
+
+}  // namespace imujoint
