@@ -9,3 +9,11 @@ imujoint_strict_warnings(evaluate_broad)
 add_executable(evaluate_robust evaluate_robust.cpp)
 target_link_libraries(evaluate_robust PRIVATE imujoint::imujoint)
 imujoint_strict_warnings(evaluate_robust)
+
+# The tutorial of docs/tutorial.md: a custom pipeline built from the parts.
+add_executable(tutorial_custom_pipeline tutorial/custom_pipeline.cpp)
+target_link_libraries(tutorial_custom_pipeline PRIVATE imujoint::imujoint)
+imujoint_strict_warnings(tutorial_custom_pipeline)
+if(IMUJOINT_BUILD_TESTS)
+  add_test(NAME example_tutorial_custom_pipeline COMMAND tutorial_custom_pipeline 0.5 1)
+endif()
