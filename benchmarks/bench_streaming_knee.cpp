@@ -19,8 +19,7 @@ struct Pairs {
     p.protocol.pedallingMinutes = 1.0;
     p.protocol.alignment = false;
     p.optical.enabled = false;
-    p.clock.intervalMinMs = p.clock.intervalMaxMs = 10;
-    p.clock.startDelayMaxMs = 0;
+    p.clock = sim::ClockParams::fixedGrid(10);
     const sim::Session s = sim::simulate(p, 11);
     thighGyro = s.trial.thigh.gyro.values.cast<S>();
     thighAcc = s.trial.thigh.acc.values.cast<S>();

@@ -21,8 +21,7 @@ sim::Session gridSession(double minutes, std::uint64_t seed) {
   p.protocol.pedallingMinutes = minutes;
   p.protocol.alignment = false;
   p.optical.enabled = false;
-  p.clock.intervalMinMs = p.clock.intervalMaxMs = 10;
-  p.clock.startDelayMaxMs = 0;
+  p.clock = sim::ClockParams::fixedGrid(10);
   return sim::simulate(p, seed);
 }
 

@@ -22,8 +22,7 @@ int main(int argc, char** argv) {
     sp.protocol.pedallingMinutes = minutes;
     sp.protocol.alignment = false;
     sp.optical.enabled = false;
-    sp.clock.intervalMinMs = sp.clock.intervalMaxMs = 10;
-    sp.clock.startDelayMaxMs = 0;
+    sp.clock = sim::ClockParams::fixedGrid(10);
     const sim::Session s = sim::simulate(sp, seed);
     const Samples3<double>& thighGyro = s.trial.thigh.gyro.values;
     const Samples3<double>& thighAcc = s.trial.thigh.acc.values;

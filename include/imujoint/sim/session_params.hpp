@@ -84,6 +84,15 @@ struct ClockParams {
   int intervalMinMs = 8;       ///< [ms] shortest sample interval (uniform integer ms). Default 8.
   int intervalMaxMs = 12;      ///< [ms] longest sample interval. Default 12 (mean 10 ms = 100 Hz).
   int startDelayMaxMs = 200;   ///< [ms] each stream starts after a random delay in [0, max]. Default 200.
+
+  /// Every stream on one exact grid: interval fixed at `intervalMs`, no start delay, so the four
+  /// IMU streams share their sample times and need no resampling (tests, tutorials, benchmarks).
+  static ClockParams fixedGrid(int intervalMs = 10) {
+    ClockParams c;
+    c.intervalMinMs = c.intervalMaxMs = intervalMs;
+    c.startDelayMaxMs = 0;
+    return c;
+  }
 };
 
 /// Optical motion capture (reference).
