@@ -102,6 +102,32 @@ TEST_CASE_TEMPLATE("crossCorrelationLag finds a known shift of either sign", S, 
   }
 }
 
+TEST_CASE("a reused CrossCorrelator gives the fresh result for any sequence of sizes") {
+  std::mt19937 rng(3);
+  CrossCorrelator reused;
+  for (Eigen::Index n : {40, 7, 300, 40, 1000, 2}) {
+    const Eigen::VectorXd x = randomWalk(rng, n), y = randomWalk(rng, n + 5);
+    const Eigen::VectorXd fresh = crossCorrelation(x, y, 50);
+    const Eigen::VectorXd again = reused.correlation(x, y, 50);
+    REQUIRE(again.size() == fresh.size());
+    CHECK((again - fresh).cwiseAbs().maxCoeff() <= 1e-9 * fresh.cwiseAbs().maxCoeff());
+    CHECK(reused.lag(x, y, 50) == crossCorrelationLag(x, y, 50));
+  }
+}
+
+TEST_CASE("fastFftSize: the smallest even 2,3,5-smooth size") {
+  const auto smooth = [](Eigen::Index m) {
+    for (Eigen::Index p : {2, 3, 5})
+      while (m % p == 0) m /= p;
+    return m == 1;
+  };
+  for (Eigen::Index n = 1; n <= 5000; ++n) {
+    Eigen::Index expect = std::max<Eigen::Index>(n, 2);
+    while (!(expect % 2 == 0 && smooth(expect))) ++expect;
+    REQUIRE(detail::fastFftSize(n) == expect);
+  }
+}
+
 TEST_CASE("crossCorrelation rejects bad input with a named message") {
   Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(50, 0.0, 1.0), y = x.reverse();
   CHECK_THROWS_WITH_AS(crossCorrelationLag(x, y, -1), doctest::Contains("maxLag = -1"), Error);

@@ -1,0 +1,207 @@
+#pragma once
+/// \file
+/// Fine time alignment by the longest common subsequence (LCSS, paper §2.5 and
+/// ref. [51], paper-pipeline.md §6): the largest set of index pairs (i, j),
+/// strictly increasing in both, with
+///   |x[i] − y[j]| < ε   and   |i − j| < δ   (both strict, i and j counted from the window start).
+/// The matched pairs select the samples kept from each series; dropping the rest
+/// removes the slow clock drift between the IMU and the optical system.
+///
+/// Banded dynamic programme. With L(i, j) the LCSS of x[0, i) and y[0, j):
+///   L(i, j) = L(i−1, j−1) + 1                  if x[i−1], y[j−1] match,
+///           = max(L(i−1, j), L(i, j−1))        otherwise,
+/// the standard recurrence (a match is always taken: L(i, j) <= L(i−1, j−1) + 1).
+/// A pair (a, b) can only match when |a − b| <= δ − 1, hence outside the band
+/// |i − j| <= δ − 1 the table is constant along rows and columns:
+///   L(i, j) = L(i, i + δ − 1) for j >= i + δ − 1,  L(i, j) = L(j + δ − 1, j) for i >= j + δ − 1,
+/// and the two neighbours that leave the band of row i are read from row i − 1:
+/// L(i − 1, i + δ − 1) = L(i − 1, i + δ − 2) and L(i, i − δ) = L(i − 1, i − δ).
+/// So only the 2δ − 1 band cells of each row are computed, from the previous
+/// row: O(N·δ) time, two int32 rows of lengths, and one byte of direction per
+/// band cell for the path (124,000 × 11 cells = 1.4 MB). The traceback follows
+/// the stored directions (leaving the band moves diagonally, by the same
+/// identities) and returns one maximum-length matching.
+///
+/// Windows (the paper's mode): LCSS on x[a, a + W) and y[b, b + W), starting at
+/// (a, b) = (0, 0); the next window starts right after the last matched pair,
+/// (a, b) = (i_last + 1, j_last + 1), so the band |i − j| < δ is re-centred on
+/// the last match and follows the drift. A window without any pair is skipped
+/// whole (a += its x length, b += its y length). It stops when a or b passes the
+/// end of its series. window = 0 runs the whole signal as one window: the
+/// banded table makes that cheap, and the band then stays centred on i = j.
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/types.hpp"
+
+namespace imujoint {
+
+/// One window of a match: where it started, its extent, and how many pairs it added.
+struct LcssWindow {
+  Eigen::Index xStart = 0, yStart = 0;    ///< first sample of x and y in the window
+  Eigen::Index xLength = 0, yLength = 0;  ///< samples of x and y in the window
+  Eigen::Index pairs = 0;                 ///< pairs matched in the window (its LCSS length)
+};
+
+/// The result of LcssAligner::match.
+struct LcssMatch {
+  /// Matched (i, j) index pairs into x and y, strictly increasing in both.
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
+  /// The windows run, in order (one for window = 0).
+  std::vector<LcssWindow> windows;
+};
+
+template <class Scalar>
+class LcssAligner {
+public:
+  struct Params {
+    Scalar epsilon = Scalar(6);  ///< [signal units, deg for knee angles] strict |x[i] − y[j]| < ε; > 0. Default 6 (paper: 6°).
+    Eigen::Index delta = 6;      ///< [samples] strict |i − j| < δ within a window; >= 1. Default 6 (paper).
+    Eigen::Index window = 5000;  ///< [samples] window length W; 0 = the whole signal as one window. Default 5000 (paper).
+  };
+
+  /// Throws imujoint::Error for ε not finite or <= 0, δ < 1, window < 0.
+  explicit LcssAligner(const Params& params = Params()) : params_(checked(params)) {}
+
+  const Params& params() const { return params_; }
+
+  /// Matches two 1-D series (lengths may differ; either may be empty). Throws
+  /// imujoint::Error for a non-vector or a non-finite sample (named by index), before any work.
+  template <class DX, class DY>
+  LcssMatch match(const Eigen::MatrixBase<DX>& x, const Eigen::MatrixBase<DY>& y) {
+    checkSeries(x, "x");
+    checkSeries(y, "y");
+    const Eigen::Ref<const Series<Scalar>> xs(x.derived());
+    const Eigen::Ref<const Series<Scalar>> ys(y.derived());
+    const Eigen::Index nx = xs.size(), ny = ys.size();
+    LcssMatch out;
+    if (params_.window == 0) {
+      if (nx > 0 && ny > 0) runWindow(xs.data(), nx, ys.data(), ny, 0, 0, out);
+      return out;
+    }
+    Eigen::Index a = 0, b = 0;
+    while (a < nx && b < ny) {
+      const Eigen::Index wx = std::min(params_.window, nx - a), wy = std::min(params_.window, ny - b);
+      const Eigen::Index found = runWindow(xs.data() + a, wx, ys.data() + b, wy, a, b, out);
+      if (found == 0) {
+        a += wx;
+        b += wy;
+      } else {
+        a = out.pairs.back().first + 1;
+        b = out.pairs.back().second + 1;
+      }
+    }
+    return out;
+  }
+
+  /// Bytes of dynamic-programme storage held (direction table and the two length
+  /// rows), as allocated by the largest window so far. The pairs are extra:
+  /// 2·sizeof(Eigen::Index) per pair.
+  std::size_t workspaceBytes() const {
+    return directions_.capacity() * sizeof(std::uint8_t) + lengths_.capacity() * sizeof(std::int32_t);
+  }
+
+  /// Frees the workspace.
+  void reset() {
+    std::vector<std::uint8_t>().swap(directions_);
+    std::vector<std::int32_t>().swap(lengths_);
+  }
+
+private:
+  enum : std::uint8_t { kMatch = 1, kUp = 2, kLeft = 3 };  // from (i−1, j−1), (i−1, j), (i, j−1)
+
+  static Params checked(const Params& p) {
+    IMUJOINT_CHECK(std::isfinite(p.epsilon) && p.epsilon > Scalar(0), "LcssAligner: epsilon = ", p.epsilon,
+                   "; expected a finite tolerance > 0");
+    IMUJOINT_CHECK(p.delta >= 1, "LcssAligner: delta = ", p.delta, " samples; expected >= 1");
+    IMUJOINT_CHECK(p.window >= 0, "LcssAligner: window = ", p.window, " samples; expected >= 0 (0 = whole signal)");
+    return p;
+  }
+
+  template <class D>
+  static void checkSeries(const Eigen::MatrixBase<D>& s, const char* name) {
+    IMUJOINT_CHECK(s.rows() == 1 || s.cols() == 1 || s.size() == 0, "LcssAligner::match: ", name, " is ", s.rows(),
+                   "×", s.cols(), "; expected a vector");
+    for (Eigen::Index i = 0; i < s.size(); ++i)
+      IMUJOINT_CHECK(std::isfinite(s(i)), "LcssAligner::match: ", name, ": non-finite value ", s(i), " at sample ", i,
+                     "; expected finite numbers (fill gaps first)");
+  }
+
+  /// Banded LCSS of x[0, nx) and y[0, ny) (nx, ny >= 1); appends the pairs
+  /// (offset by xOff, yOff) and the window record; returns the number of pairs.
+  Eigen::Index runWindow(const Scalar* x, Eigen::Index nx, const Scalar* y, Eigen::Index ny, Eigen::Index xOff,
+                         Eigen::Index yOff, LcssMatch& out) {
+    const Eigen::Index delta = params_.delta;
+    const Eigen::Index c = delta - 1;      // band index k = j − i + c
+    const Eigen::Index w = 2 * delta - 1;  // band width
+    // Rows beyond ny + δ − 1 (columns beyond nx + δ − 1) cannot add a pair.
+    const Eigen::Index rows = std::min(nx, ny + c), cols = std::min(ny, nx + c);
+    const std::size_t cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(w);
+    if (directions_.size() < cells) directions_.resize(cells);
+    if (lengths_.size() < static_cast<std::size_t>(2 * w)) lengths_.resize(static_cast<std::size_t>(2 * w));
+    std::int32_t* prev = lengths_.data();
+    std::int32_t* cur = lengths_.data() + w;
+    std::fill(prev, prev + w, 0);  // row 0: L(0, j) = 0
+    const Scalar eps = params_.epsilon;
+
+    for (Eigen::Index i = 1; i <= rows; ++i) {
+      std::uint8_t* dir = directions_.data() + static_cast<std::size_t>(i - 1) * static_cast<std::size_t>(w);
+      const Eigen::Index kmin = std::max<Eigen::Index>(0, c + 1 - i);  // column j >= 1
+      const Eigen::Index kmax = std::min(w - 1, cols - i + c);          // column j <= cols
+      for (Eigen::Index k = 0; k < kmin; ++k) cur[k] = 0;              // L(i, j <= 0) = 0
+      const Scalar xi = x[i - 1];
+      const Eigen::Index jBase = i - 1 - c;  // y[jBase + k] = y[j − 1]; >= 0 for k >= kmin
+      for (Eigen::Index k = kmin; k <= kmax; ++k) {
+        const std::int32_t up = prev[k + 1 < w ? k + 1 : w - 1];  // L(i−1, j), clamped at the band edge
+        const std::int32_t left = k > 0 ? cur[k - 1] : prev[0];    // L(i, j−1), from row i−1 at the edge
+        const bool isMatch = std::abs(xi - y[jBase + k]) < eps;
+        const std::int32_t best = up >= left ? up : left;
+        cur[k] = isMatch ? prev[k] + 1 : best;
+        dir[k] = isMatch ? kMatch : (up >= left ? kUp : kLeft);
+      }
+      for (Eigen::Index k = kmax + 1; k < w; ++k) cur[k] = 0;  // beyond the last column: never read
+      std::swap(prev, cur);
+    }
+
+    // L(nx, ny) = L(rows, cols), and (rows, cols) lies inside the band.
+    Eigen::Index i = rows, j = cols, k = cols - rows + c;
+    IMUJOINT_ASSERT(k >= 0 && k < w);
+    const Eigen::Index length = prev[k];
+    const std::size_t first = out.pairs.size();
+    out.pairs.resize(first + static_cast<std::size_t>(length));
+    Eigen::Index slot = length;
+    while (slot > 0) {
+      IMUJOINT_ASSERT(i >= 1 && j >= 1);
+      const std::uint8_t d = directions_[static_cast<std::size_t>(i - 1) * static_cast<std::size_t>(w) +
+                                         static_cast<std::size_t>(k)];
+      if (d == kMatch) {
+        out.pairs[first + static_cast<std::size_t>(--slot)] = {xOff + i - 1, yOff + j - 1};
+        --i, --j;
+      } else if (d == kUp) {
+        if (k + 1 < w) --i, ++k;  // to (i−1, j)
+        else --i, --j;            // (i−1, j) is outside row i−1's band: its value is at (i−1, j−1)
+      } else {
+        if (k > 0) --j, --k;  // to (i, j−1)
+        else --i, --j;        // (i, j−1) is outside row i's band: its value is at (i−1, j−1)
+      }
+    }
+    out.windows.push_back(LcssWindow{xOff, yOff, nx, ny, length});
+    return length;
+  }
+
+  Params params_;
+  std::vector<std::uint8_t> directions_;  // rows × (2δ − 1), one direction per band cell
+  std::vector<std::int32_t> lengths_;     // two rows of band lengths
+};
+
+using LcssAlignerf = LcssAligner<float>;
+using LcssAlignerd = LcssAligner<double>;
+
+}  // namespace imujoint
