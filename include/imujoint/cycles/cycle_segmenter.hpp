@@ -1,0 +1,204 @@
+#pragma once
+/// \file
+/// Crank cycles and the paper's per-cycle statistics (paper §4, Tables 1–2,
+/// paper-pipeline.md §7).
+///  - Cycles: peaks of the reference knee angle with prominence >= 8° (findPeaks,
+///    MATLAB semantics); cycle k runs from peak k to peak k + 1, both samples included.
+///  - Per-cycle RMSE of every signal (one column each: the IMU methods) against the
+///    reference; the last three cycles are not used. Mean and ±2·SD over the used
+///    cycles, for the whole trial and for the last 10 used cycles (Table 2).
+///  - Cadence per cycle 60·fs / (samples from peak to peak) rpm; mean ± 2·SD (Table 1).
+///  - Knee maximum: the values of the peaks with prominence >= 10°; knee minimum:
+///    the values of the valleys with prominence >= 9°; mean ± 2·SD (Table 1).
+/// SD is the sample standard deviation (N − 1, MATLAB's std); 0 for one value.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/types.hpp"
+#include "imujoint/cycles/find_peaks.hpp"
+
+namespace imujoint {
+
+/// Mean and ±2·SD of a set of values.
+template <class Scalar>
+struct CycleStats {
+  Scalar mean = std::numeric_limits<Scalar>::quiet_NaN();   ///< NaN when count = 0
+  Scalar twoSd = std::numeric_limits<Scalar>::quiet_NaN();  ///< 2 × sample SD (N − 1); 0 for one value, NaN for none
+  Eigen::Index count = 0;                                   ///< number of values
+};
+
+/// Mean and ±2·SD of values (two-pass in double).
+template <class Derived>
+CycleStats<typename Derived::Scalar> cycleStats(const Eigen::MatrixBase<Derived>& values) {
+  using Scalar = typename Derived::Scalar;
+  CycleStats<Scalar> s;
+  s.count = values.size();
+  if (s.count == 0) return s;
+  double mean = 0.0;
+  for (Eigen::Index i = 0; i < s.count; ++i) mean += double(values(i));
+  mean /= double(s.count);
+  double ss = 0.0;
+  for (Eigen::Index i = 0; i < s.count; ++i) ss += (double(values(i)) - mean) * (double(values(i)) - mean);
+  s.mean = Scalar(mean);
+  s.twoSd = Scalar(s.count > 1 ? 2.0 * std::sqrt(ss / double(s.count - 1)) : 0.0);
+  return s;
+}
+
+/// RMSE statistics of one signal: the whole trial and the last N used cycles.
+template <class Scalar>
+struct RmseSummary {
+  CycleStats<Scalar> wholeTrial;  ///< over every used cycle
+  CycleStats<Scalar> lastCycles;  ///< over the last Params::lastCycles used cycles
+};
+
+template <class Scalar>
+class CycleSegmenter {
+public:
+  struct Params {
+    Scalar cycleProminence = Scalar(8);    ///< [deg] minimum prominence of a cycle-start peak; >= 0. Default 8.
+    Scalar sampleRate = Scalar(100);       ///< [Hz] fs, for the cadence; > 0. Default 100.
+    Eigen::Index excludedLastCycles = 3;  ///< [cycles] last cycles left out of the RMSE statistics; >= 0. Default 3.
+    Eigen::Index lastCycles = 10;         ///< [cycles] N of the "last N cycles" statistics; >= 1. Default 10.
+    Scalar maximumProminence = Scalar(10);  ///< [deg] minimum prominence of a knee-maximum peak; >= 0. Default 10.
+    Scalar minimumProminence = Scalar(9);   ///< [deg] minimum prominence of a knee-minimum valley; >= 0. Default 9.
+  };
+
+  /// One crank cycle: samples begin..end, both included (two consecutive peaks).
+  struct Cycle {
+    Eigen::Index begin = 0, end = 0;
+  };
+
+  /// Throws imujoint::Error for a parameter outside its range (named).
+  explicit CycleSegmenter(const Params& params = Params()) : params_(checked(params)) {}
+
+  const Params& params() const { return params_; }
+
+  /// Cuts the reference knee angle (deg, finite; the optical gaps filled) into
+  /// cycles and keeps a copy for rmse(). Throws imujoint::Error for a non-vector
+  /// or a non-finite sample (named), leaving the previous state unchanged.
+  template <class Derived>
+  void segment(const Eigen::MatrixBase<Derived>& reference) {
+    IMUJOINT_CHECK(reference.rows() == 1 || reference.cols() == 1 || reference.size() == 0,
+                   "CycleSegmenter::segment: reference is ", reference.rows(), "×", reference.cols(),
+                   "; expected a vector");
+    for (Eigen::Index i = 0; i < reference.size(); ++i)
+      IMUJOINT_CHECK(std::isfinite(reference(i)), "CycleSegmenter::segment: reference: non-finite value ",
+                     reference(i), " at sample ", i, "; expected finite angles (fill optical gaps first)");
+    Series<Scalar> ref = reference;
+    const auto peaks = findPeaks(ref, params_.cycleProminence);
+    std::vector<Cycle> cycles;
+    for (std::size_t k = 0; k + 1 < peaks.size(); ++k) cycles.push_back(Cycle{peaks[k].index, peaks[k + 1].index});
+    const auto maxima = findPeaks(ref, params_.maximumProminence);
+    const auto minima = findValleys(ref, params_.minimumProminence);
+    Series<Scalar> maxValues(static_cast<Eigen::Index>(maxima.size()));
+    Series<Scalar> minValues(static_cast<Eigen::Index>(minima.size()));
+    for (std::size_t k = 0; k < maxima.size(); ++k) maxValues(static_cast<Eigen::Index>(k)) = maxima[k].value;
+    for (std::size_t k = 0; k < minima.size(); ++k) minValues(static_cast<Eigen::Index>(k)) = minima[k].value;
+    // Commit: every check and allocation that can fail has happened.
+    reference_ = std::move(ref);
+    cycles_ = std::move(cycles);
+    kneeMaximum_ = cycleStats(maxValues);
+    kneeMinimum_ = cycleStats(minValues);
+  }
+
+  /// Cycles found by the last segment() (empty before).
+  const std::vector<Cycle>& cycles() const { return cycles_; }
+  /// Number of cycles that enter the RMSE statistics: all but the last excludedLastCycles.
+  Eigen::Index usedCycles() const {
+    return std::max<Eigen::Index>(0, static_cast<Eigen::Index>(cycles_.size()) - params_.excludedLastCycles);
+  }
+
+  /// [rpm] cadence of every cycle, 60·fs / (end − begin).
+  Series<Scalar> cadenceRpm() const {
+    Series<Scalar> c(static_cast<Eigen::Index>(cycles_.size()));
+    for (std::size_t k = 0; k < cycles_.size(); ++k)
+      c(static_cast<Eigen::Index>(k)) =
+          Scalar(60) * params_.sampleRate / Scalar(cycles_[k].end - cycles_[k].begin);
+    return c;
+  }
+  /// [rpm] mean ± 2·SD of the cadence over every cycle.
+  CycleStats<Scalar> cadence() const { return cycleStats(cadenceRpm()); }
+  /// [deg] knee maximum and minimum statistics of the reference (Table 1).
+  const CycleStats<Scalar>& kneeMaximum() const { return kneeMaximum_; }
+  const CycleStats<Scalar>& kneeMinimum() const { return kneeMinimum_; }
+
+  /// RMSE per used cycle (rows) of every signal (columns, each as long as the
+  /// reference) against the reference: sqrt(mean over begin..end of (s − ref)²).
+  /// Throws imujoint::Error for a length mismatch or a non-finite sample (named).
+  template <class Derived>
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> rmse(const Eigen::MatrixBase<Derived>& signals) const {
+    IMUJOINT_CHECK(signals.rows() == reference_.size(), "CycleSegmenter::rmse: signals have ", signals.rows(),
+                   " samples (rows), the segmented reference ", reference_.size(), "; expected the same number");
+    for (Eigen::Index c = 0; c < signals.cols(); ++c)
+      for (Eigen::Index i = 0; i < signals.rows(); ++i)
+        IMUJOINT_CHECK(std::isfinite(signals(i, c)), "CycleSegmenter::rmse: signal ", c, ": non-finite value ",
+                       signals(i, c), " at sample ", i, "; expected finite angles");
+    const Eigen::Index used = usedCycles();
+    Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> out(used, signals.cols());
+    for (Eigen::Index c = 0; c < signals.cols(); ++c)
+      for (Eigen::Index k = 0; k < used; ++k) {
+        const Cycle& cy = cycles_[static_cast<std::size_t>(k)];
+        double sum = 0.0;
+        for (Eigen::Index i = cy.begin; i <= cy.end; ++i) {
+          const double d = double(signals(i, c)) - double(reference_(i));
+          sum += d * d;
+        }
+        out(k, c) = Scalar(std::sqrt(sum / double(cy.end - cy.begin + 1)));
+      }
+    return out;
+  }
+
+  /// RMSE statistics of every signal (one entry per column): mean ± 2·SD over the
+  /// used cycles and over the last `lastCycles` of them. Throws as rmse().
+  template <class Derived>
+  std::vector<RmseSummary<Scalar>> rmseSummary(const Eigen::MatrixBase<Derived>& signals) const {
+    const auto perCycle = rmse(signals);
+    const Eigen::Index used = perCycle.rows(), last = std::min(used, params_.lastCycles);
+    std::vector<RmseSummary<Scalar>> out(static_cast<std::size_t>(perCycle.cols()));
+    for (Eigen::Index c = 0; c < perCycle.cols(); ++c) {
+      out[static_cast<std::size_t>(c)].wholeTrial = cycleStats(perCycle.col(c));
+      out[static_cast<std::size_t>(c)].lastCycles = cycleStats(perCycle.col(c).tail(last));
+    }
+    return out;
+  }
+
+  /// Forgets the segmented reference and its cycles.
+  void reset() {
+    reference_.resize(0);
+    cycles_.clear();
+    kneeMaximum_ = CycleStats<Scalar>{};
+    kneeMinimum_ = CycleStats<Scalar>{};
+  }
+
+private:
+  static Params checked(const Params& p) {
+    const auto prominence = [](Scalar v, const char* name) {
+      IMUJOINT_CHECK(std::isfinite(v) && v >= Scalar(0), "CycleSegmenter: ", name, " = ", v,
+                     " deg; expected a finite prominence >= 0");
+    };
+    prominence(p.cycleProminence, "cycleProminence");
+    prominence(p.maximumProminence, "maximumProminence");
+    prominence(p.minimumProminence, "minimumProminence");
+    IMUJOINT_CHECK(std::isfinite(p.sampleRate) && p.sampleRate > Scalar(0), "CycleSegmenter: sampleRate = ",
+                   p.sampleRate, " Hz; expected a finite rate > 0");
+    IMUJOINT_CHECK(p.excludedLastCycles >= 0, "CycleSegmenter: excludedLastCycles = ", p.excludedLastCycles,
+                   "; expected >= 0");
+    IMUJOINT_CHECK(p.lastCycles >= 1, "CycleSegmenter: lastCycles = ", p.lastCycles, "; expected >= 1");
+    return p;
+  }
+
+  Params params_;
+  Series<Scalar> reference_;
+  std::vector<Cycle> cycles_;
+  CycleStats<Scalar> kneeMaximum_, kneeMinimum_;
+};
+
+using CycleSegmenterf = CycleSegmenter<float>;
+using CycleSegmenterd = CycleSegmenter<double>;
+
+}  // namespace imujoint

@@ -1,0 +1,181 @@
+// CycleSegmenter on analytic references (known peaks, exact RMSE and cadence)
+// and on a simulated session against its ground-truth cycles and cadence.
+#include <imujoint/cycles/cycle_segmenter.hpp>
+
+#include <cmath>
+#include <random>
+
+#include <imujoint/sim.hpp>
+
+#include "support.hpp"
+
+using namespace imujoint;
+
+namespace {
+
+// 100 + 35·sin(2π n / 64): crests at n = 16 + 64·k exactly (value 135), troughs 65.
+template <class S>
+Series<S> sineReference(Eigen::Index periods) {
+  Series<S> r(64 * periods + 1);
+  for (Eigen::Index n = 0; n < r.size(); ++n) r(n) = S(100.0 + 35.0 * std::sin(2.0 * kPi * double(n) / 64.0));
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("cycles run peak to peak; cadence, knee extremes and RMSE are exact on a sinusoid", S, float,
+                   double) {
+  const Eigen::Index periods = 30;
+  const Series<S> ref = sineReference<S>(periods);
+  CycleSegmenter<S> seg;
+  seg.segment(ref);
+  // Peaks at 16, 80, ..., 16 + 64·29: 30 peaks, 29 cycles.
+  REQUIRE(seg.cycles().size() == 29u);
+  for (std::size_t k = 0; k < seg.cycles().size(); ++k) {
+    CHECK(seg.cycles()[k].begin == Eigen::Index(16 + 64 * k));
+    CHECK(seg.cycles()[k].end == Eigen::Index(16 + 64 * (k + 1)));
+  }
+  // 60·fs / 64 samples = 93.75 rpm, every cycle.
+  const Series<S> cadence = seg.cadenceRpm();
+  for (Eigen::Index k = 0; k < cadence.size(); ++k) CHECK(cadence(k) == S(93.75));
+  CHECK(seg.cadence().mean == doctest::Approx(93.75));
+  CHECK(seg.cadence().twoSd == doctest::Approx(0.0).epsilon(1e-5));
+  // Knee maximum 135 at every crest; minimum 65 at n = 48 + 64·k (30 troughs).
+  CHECK(seg.kneeMaximum().count == 30);
+  CHECK(double(seg.kneeMaximum().mean) == doctest::Approx(135.0).epsilon(1e-6));
+  CHECK(seg.kneeMinimum().count == 30);
+  CHECK(double(seg.kneeMinimum().mean) == doctest::Approx(65.0).epsilon(1e-6));
+
+  // Signals: ref + 2 (RMSE 2), ref ± 3 alternating per sample (RMSE 3), ref + noise (direct sum).
+  std::mt19937 rng(4);
+  std::normal_distribution<double> noise(0.0, 1.5);
+  Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> signals(ref.size(), 3);
+  for (Eigen::Index n = 0; n < ref.size(); ++n) {
+    signals(n, 0) = ref(n) + S(2);
+    signals(n, 1) = ref(n) + S(n % 2 == 0 ? 3 : -3);
+    signals(n, 2) = ref(n) + S(noise(rng));
+  }
+  const auto rmse = seg.rmse(signals);
+  REQUIRE(rmse.rows() == 29 - 3);  // the last three cycles are not used
+  REQUIRE(seg.usedCycles() == 26);
+  const double tol = test::tol<S>(1e-12, 1e-4);
+  for (Eigen::Index k = 0; k < rmse.rows(); ++k) {
+    CHECK(double(rmse(k, 0)) == doctest::Approx(2.0).epsilon(tol));
+    CHECK(double(rmse(k, 1)) == doctest::Approx(3.0).epsilon(tol));
+    double sum = 0.0;
+    const auto& cy = seg.cycles()[std::size_t(k)];
+    for (Eigen::Index n = cy.begin; n <= cy.end; ++n)
+      sum += (double(signals(n, 2)) - double(ref(n))) * (double(signals(n, 2)) - double(ref(n)));
+    CHECK(double(rmse(k, 2)) == doctest::Approx(std::sqrt(sum / 65.0)).epsilon(tol));
+  }
+  const auto summary = seg.rmseSummary(signals);
+  REQUIRE(summary.size() == 3u);
+  CHECK(summary[0].wholeTrial.count == 26);
+  CHECK(summary[0].lastCycles.count == 10);
+  CHECK(double(summary[1].wholeTrial.mean) == doctest::Approx(3.0).epsilon(tol));
+  // The last-10 statistics are those of the last ten used cycles.
+  const Series<S> tail = rmse.col(2).tail(10);
+  const CycleStats<S> expectTail = cycleStats(tail);
+  CHECK(summary[2].lastCycles.mean == expectTail.mean);
+  CHECK(summary[2].lastCycles.twoSd == expectTail.twoSd);
+}
+
+TEST_CASE("cycleStats: mean and 2 × sample SD (N − 1)") {
+  Eigen::VectorXd v(4);
+  v << 1.0, 2.0, 3.0, 4.0;
+  const CycleStats<double> s = cycleStats(v);
+  CHECK(s.count == 4);
+  CHECK(s.mean == doctest::Approx(2.5));
+  CHECK(s.twoSd == doctest::Approx(2.0 * std::sqrt(5.0 / 3.0)));  // Σ(v − 2.5)² = 5, / 3
+  const CycleStats<double> one = cycleStats(Eigen::VectorXd::Constant(1, 7.0));
+  CHECK(one.mean == 7.0);
+  CHECK(one.twoSd == 0.0);
+  CHECK(std::isnan(cycleStats(Eigen::VectorXd()).mean));
+}
+
+// The simulated knee angle on a 100 Hz grid: every true knee-angle peak
+// (s.truth.cycleStarts, crank at the peak angle) is the highest sample within one
+// sample of it, so each found cycle start lies within 10 ms of a true one, each
+// period within 20 ms, and the cadence within 60·0.02 / (P·(P − 0.02)) rpm.
+TEST_CASE("every simulated cycle is found and the cadence matches the truth") {
+  sim::SessionParams p;
+  p.protocol.pedallingMinutes = 3.0;
+  const sim::Session s = sim::simulate(p, 31);
+  const sim::TruthModel truth(s);
+  const double fs = 100.0;
+  const Eigen::Index n = static_cast<Eigen::Index>(std::floor(s.trial.duration * fs));
+  Eigen::VectorXd knee(n);
+  for (Eigen::Index j = 0; j < n; ++j) knee(j) = truth.kneeDeg(double(j) / fs);
+  CycleSegmenterd seg;
+  seg.segment(knee);
+  const auto& starts = s.truth.cycleStarts;
+  const double last = double(n - 2) / fs;  // a peak needs a sample after it
+  std::size_t expected = 0;
+  for (double t : starts) expected += t <= last ? 1 : 0;
+  REQUIRE(expected > 250);
+  REQUIRE(seg.cycles().size() + 1 == expected);
+  for (std::size_t k = 0; k < seg.cycles().size(); ++k) {
+    CHECK(std::abs(double(seg.cycles()[k].begin) / fs - starts[k]) <= 0.01 + 1e-9);
+    CHECK(std::abs(double(seg.cycles()[k].end) / fs - starts[k + 1]) <= 0.01 + 1e-9);
+  }
+  const Eigen::VectorXd cadence = seg.cadenceRpm();
+  double sum = 0.0, worst = 0.0;
+  int count = 0;
+  for (std::size_t k = 0; k < seg.cycles().size(); ++k) {
+    const double period = starts[k + 1] - starts[k];
+    const double bound = 60.0 * 0.02 / (period * (period - 0.02));
+    CHECK(std::abs(cadence(Eigen::Index(k)) - 60.0 / period) <= bound + 1e-9);
+    if (starts[k] >= s.truth.rampEnd) {
+      sum += cadence(Eigen::Index(k));
+      ++count;
+      worst = std::max(worst, bound);
+    }
+  }
+  // Same cycles as the truth's mean (complete cycles starting after the ramp).
+  CHECK(std::abs(sum / count - s.truth.cadenceMeanRpm) <= worst);
+  // Knee maxima: one per true peak T; the knee is unimodal around its crest, so the
+  // highest sample (within 10 ms of T) is at least min(k(T − 10 ms), k(T + 10 ms))
+  // and at most the model maximum. Minima: one per trough between the peaks (and
+  // perhaps one after the last), never below the model minimum.
+  double lower = 0.0;
+  for (std::size_t k = 0; k < expected; ++k)
+    lower += std::min(truth.kneeDeg(starts[k] - 0.01), truth.kneeDeg(starts[k] + 0.01));
+  lower /= double(expected);
+  CHECK(seg.kneeMaximum().count == Eigen::Index(expected));
+  CHECK(seg.kneeMaximum().mean <= s.truth.kneeMaxDeg + 1e-9);
+  CHECK(seg.kneeMaximum().mean >= lower - 1e-9);
+  CHECK(seg.kneeMinimum().count >= Eigen::Index(expected) - 1);
+  CHECK(seg.kneeMinimum().count <= Eigen::Index(expected));
+  CHECK(seg.kneeMinimum().mean >= s.truth.kneeMinDeg - 1e-9);
+}
+
+TEST_CASE("CycleSegmenter rejects bad parameters and input, leaving its state unchanged") {
+  CycleSegmenterd::Params p;
+  p.sampleRate = 0.0;
+  CHECK_THROWS_WITH_AS(CycleSegmenterd{p}, doctest::Contains("sampleRate = 0"), Error);
+  p = {};
+  p.cycleProminence = -1.0;
+  CHECK_THROWS_WITH_AS(CycleSegmenterd{p}, doctest::Contains("cycleProminence = -1"), Error);
+  p = {};
+  p.excludedLastCycles = -1;
+  CHECK_THROWS_WITH_AS(CycleSegmenterd{p}, doctest::Contains("excludedLastCycles = -1"), Error);
+  p = {};
+  p.lastCycles = 0;
+  CHECK_THROWS_WITH_AS(CycleSegmenterd{p}, doctest::Contains("lastCycles = 0"), Error);
+
+  CycleSegmenterd seg;
+  const Eigen::VectorXd ref = sineReference<double>(12);
+  seg.segment(ref);
+  REQUIRE(seg.cycles().size() == 11u);
+  Eigen::VectorXd bad = ref;
+  bad(100) = std::nan("");
+  CHECK_THROWS_WITH_AS(seg.segment(bad), doctest::Contains("reference: non-finite value nan at sample 100"), Error);
+  CHECK(seg.cycles().size() == 11u);  // unchanged
+  CHECK_THROWS_WITH_AS(seg.rmse(Eigen::MatrixXd::Zero(ref.size() - 1, 2)),
+                       doctest::Contains("signals have 768 samples (rows), the segmented reference 769"), Error);
+  Eigen::MatrixXd signals = Eigen::MatrixXd::Zero(ref.size(), 2);
+  signals(5, 1) = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH_AS(seg.rmse(signals), doctest::Contains("signal 1: non-finite value inf at sample 5"), Error);
+  seg.reset();
+  CHECK(seg.cycles().empty());
+}
