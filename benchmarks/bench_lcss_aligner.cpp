@@ -1,7 +1,7 @@
 // LCSS fine alignment (paper-pipeline.md §6) on a 20-minute trial: 124,000
 // samples at 100 Hz, ε = 6°, δ = 6. Target: whole signal in <= 10 ms and <= 8 MB.
 // Memory is reported as counters: workspace_MB = the banded DP storage the aligner
-// holds (one direction byte per band cell + two int32 rows), pairs_MB = the
+// holds (two direction bits per band cell + two int32 rows), pairs_MB = the
 // returned pairs, peak_rss_MB = the process high-water mark (VmHWM, whole program).
 //
 //   cmake --build build --target bench_lcss_aligner
@@ -60,7 +60,9 @@ public:
   const Trial* trial = nullptr;
 };
 
-void run(benchmark::State& state, const Trial& trial, Eigen::Index window) {
+// fresh = true: a new aligner per call (the workspace is allocated and first touched
+// every time, as in a one-shot pipeline run); false: one aligner reused.
+void run(benchmark::State& state, const Trial& trial, Eigen::Index window, bool fresh = false) {
   LcssAlignerd::Params p;
   p.epsilon = 6.0;
   p.delta = 6;
@@ -68,7 +70,7 @@ void run(benchmark::State& state, const Trial& trial, Eigen::Index window) {
   LcssAlignerd lcss(p);
   std::size_t pairs = 0;
   for (auto _ : state) {
-    LcssMatch m = lcss.match(trial.imu, trial.reference);
+    LcssMatch m = fresh ? LcssAlignerd(p).match(trial.imu, trial.reference) : lcss.match(trial.imu, trial.reference);
     pairs = m.pairs.size();
     benchmark::DoNotOptimize(m.pairs.data());
     benchmark::ClobberMemory();
@@ -77,6 +79,7 @@ void run(benchmark::State& state, const Trial& trial, Eigen::Index window) {
   state.counters["ns_per_sample"] =
       benchmark::Counter(double(kSamples), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["pairs"] = double(pairs);
+  if (fresh) lcss.match(trial.imu, trial.reference);  // the same workspace, for the counter
   state.counters["workspace_MB"] = double(lcss.workspaceBytes()) / (1024.0 * 1024.0);
   state.counters["pairs_MB"] = double(pairs * 2 * sizeof(Eigen::Index)) / (1024.0 * 1024.0);
   state.counters["peak_rss_MB"] = peakRssMB();
@@ -85,7 +88,9 @@ void run(benchmark::State& state, const Trial& trial, Eigen::Index window) {
 }  // namespace
 
 BENCHMARK_F(LcssFixture, WholeSignal124k)(benchmark::State& state) { run(state, *trial, 0); }
+BENCHMARK_F(LcssFixture, WholeSignal124kFresh)(benchmark::State& state) { run(state, *trial, 0, true); }
 BENCHMARK_F(LcssFixture, Windows5000_124k)(benchmark::State& state) { run(state, *trial, 5000); }
 
 BENCHMARK_REGISTER_F(LcssFixture, WholeSignal124k)->Unit(benchmark::kMillisecond);
+BENCHMARK_REGISTER_F(LcssFixture, WholeSignal124kFresh)->Unit(benchmark::kMillisecond);
 BENCHMARK_REGISTER_F(LcssFixture, Windows5000_124k)->Unit(benchmark::kMillisecond);

@@ -65,7 +65,7 @@ Series<S> randomSeries(std::mt19937& rng, Eigen::Index n, int levels) {
 
 TEST_CASE_TEMPLATE("whole-signal LCSS equals the full-table LCSS on random inputs", S, float, double) {
   std::mt19937 rng(11);
-  std::uniform_int_distribution<int> len(0, 45), deltaDist(1, 9), levelDist(1, 12);
+  std::uniform_int_distribution<int> len(0, 45), deltaDist(1, 20), levelDist(1, 12);  // δ > 8: two words per row
   std::uniform_real_distribution<double> epsDist(0.3, 3.0);
   for (int trial = 0; trial < 3000; ++trial) {
     const Series<S> x = randomSeries<S>(rng, len(rng), levelDist(rng));
@@ -173,8 +173,9 @@ TEST_CASE("LcssAligner: identical long signals match every sample; workspace is 
   LcssAlignerd lcss(p);
   const LcssMatch m = lcss.match(x, x);
   CHECK(m.pairs.size() == std::size_t(n));
-  // Direction bytes for n × (2δ − 1) cells plus two int32 rows.
-  CHECK(lcss.workspaceBytes() == std::size_t(n * 11 + 2 * 11 * 4));
+  // Two direction bits for each of the 2δ − 1 = 11 band cells: one 32-bit word per row,
+  // plus two int32 rows of lengths.
+  CHECK(lcss.workspaceBytes() == std::size_t(n * 4 + 2 * 11 * 4));
   lcss.reset();
   CHECK(lcss.workspaceBytes() == 0);
 }

@@ -17,8 +17,8 @@
 /// and the two neighbours that leave the band of row i are read from row i − 1:
 /// L(i − 1, i + δ − 1) = L(i − 1, i + δ − 2) and L(i, i − δ) = L(i − 1, i − δ).
 /// So only the 2δ − 1 band cells of each row are computed, from the previous
-/// row: O(N·δ) time, two int32 rows of lengths, and one byte of direction per
-/// band cell for the path (124,000 × 11 cells = 1.4 MB). The traceback follows
+/// row: O(N·δ) time, two int32 rows of lengths, and two bits of direction per
+/// band cell for the path (one 32-bit word per row up to δ = 8: 124,000 rows = 0.5 MB). The traceback follows
 /// the stored directions (leaving the band moves diagonally, by the same
 /// identities) and returns one maximum-length matching.
 ///
@@ -82,6 +82,7 @@ public:
     const Eigen::Ref<const Series<Scalar>> ys(y.derived());
     const Eigen::Index nx = xs.size(), ny = ys.size();
     LcssMatch out;
+    out.pairs.reserve(static_cast<std::size_t>(std::min(nx, ny)));  // the most pairs there can be: no regrowth
     if (params_.window == 0) {
       if (nx > 0 && ny > 0) runWindow(xs.data(), nx, ys.data(), ny, 0, 0, out);
       return out;
@@ -105,17 +106,18 @@ public:
   /// rows), as allocated by the largest window so far. The pairs are extra:
   /// 2·sizeof(Eigen::Index) per pair.
   std::size_t workspaceBytes() const {
-    return directions_.capacity() * sizeof(std::uint8_t) + lengths_.capacity() * sizeof(std::int32_t);
+    return directions_.capacity() * sizeof(std::uint32_t) + lengths_.capacity() * sizeof(std::int32_t);
   }
 
   /// Frees the workspace.
   void reset() {
-    std::vector<std::uint8_t>().swap(directions_);
+    std::vector<std::uint32_t>().swap(directions_);
     std::vector<std::int32_t>().swap(lengths_);
   }
 
 private:
-  enum : std::uint8_t { kMatch = 1, kUp = 2, kLeft = 3 };  // from (i−1, j−1), (i−1, j), (i, j−1)
+  enum : std::uint32_t { kMatch = 1, kUp = 2, kLeft = 3 };  // from (i−1, j−1), (i−1, j), (i, j−1)
+  static constexpr std::size_t kCellsPerWord = 16;             // 2 bits per band cell
 
   static Params checked(const Params& p) {
     IMUJOINT_CHECK(std::isfinite(p.epsilon) && p.epsilon > Scalar(0), "LcssAligner: epsilon = ", p.epsilon,
@@ -143,8 +145,9 @@ private:
     const Eigen::Index w = 2 * delta - 1;  // band width
     // Rows beyond ny + δ − 1 (columns beyond nx + δ − 1) cannot add a pair.
     const Eigen::Index rows = std::min(nx, ny + c), cols = std::min(ny, nx + c);
-    const std::size_t cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(w);
-    if (directions_.size() < cells) directions_.resize(cells);
+    const std::size_t stride = (static_cast<std::size_t>(w) + kCellsPerWord - 1) / kCellsPerWord;  // words per row
+    const std::size_t words = static_cast<std::size_t>(rows) * stride;
+    if (directions_.size() < words) directions_.resize(words);
     if (lengths_.size() < static_cast<std::size_t>(2 * w)) lengths_.resize(static_cast<std::size_t>(2 * w));
     std::int32_t* prev = lengths_.data();
     std::int32_t* cur = lengths_.data() + w;
@@ -152,20 +155,34 @@ private:
     const Scalar eps = params_.epsilon;
 
     for (Eigen::Index i = 1; i <= rows; ++i) {
-      std::uint8_t* dir = directions_.data() + static_cast<std::size_t>(i - 1) * static_cast<std::size_t>(w);
+      std::uint32_t* dir = directions_.data() + static_cast<std::size_t>(i - 1) * stride;
+      std::fill(dir, dir + stride, 0u);
       const Eigen::Index kmin = std::max<Eigen::Index>(0, c + 1 - i);  // column j >= 1
       const Eigen::Index kmax = std::min(w - 1, cols - i + c);          // column j <= cols
       for (Eigen::Index k = 0; k < kmin; ++k) cur[k] = 0;              // L(i, j <= 0) = 0
       const Scalar xi = x[i - 1];
+      std::uint32_t word = 0;
       const Eigen::Index jBase = i - 1 - c;  // y[jBase + k] = y[j − 1]; >= 0 for k >= kmin
+      // L(i, j−1), carried in a register: 0 left of column 1, and at the band's left
+      // edge (k = 0) the out-of-band L(i, i − δ) = L(i − 1, i − δ) = prev[0].
+      std::int32_t left = kmin > 0 ? 0 : prev[0];
       for (Eigen::Index k = kmin; k <= kmax; ++k) {
         const std::int32_t up = prev[k + 1 < w ? k + 1 : w - 1];  // L(i−1, j), clamped at the band edge
-        const std::int32_t left = k > 0 ? cur[k - 1] : prev[0];    // L(i, j−1), from row i−1 at the edge
         const bool isMatch = std::abs(xi - y[jBase + k]) < eps;
         const std::int32_t best = up >= left ? up : left;
-        cur[k] = isMatch ? prev[k] + 1 : best;
-        dir[k] = isMatch ? kMatch : (up >= left ? kUp : kLeft);
+        const std::int32_t value = isMatch ? prev[k] + 1 : best;
+        const std::uint32_t code = isMatch ? kMatch : (up >= left ? kUp : kLeft);
+        const auto cell = static_cast<std::size_t>(k);  // unsigned: / and % by 16 are shifts and masks
+        word |= code << (2 * (cell % kCellsPerWord));   // in a register, stored once per 16 cells
+        if (cell % kCellsPerWord == kCellsPerWord - 1) {
+          dir[cell / kCellsPerWord] = word;
+          word = 0;
+        }
+        cur[k] = value;
+        left = value;
       }
+      if (static_cast<std::size_t>(kmax) % kCellsPerWord != kCellsPerWord - 1)
+        dir[static_cast<std::size_t>(kmax) / kCellsPerWord] = word;
       for (Eigen::Index k = kmax + 1; k < w; ++k) cur[k] = 0;  // beyond the last column: never read
       std::swap(prev, cur);
     }
@@ -179,8 +196,10 @@ private:
     Eigen::Index slot = length;
     while (slot > 0) {
       IMUJOINT_ASSERT(i >= 1 && j >= 1);
-      const std::uint8_t d = directions_[static_cast<std::size_t>(i - 1) * static_cast<std::size_t>(w) +
-                                         static_cast<std::size_t>(k)];
+      const auto cell = static_cast<std::size_t>(k);
+      const std::uint32_t d =
+          (directions_[static_cast<std::size_t>(i - 1) * stride + cell / kCellsPerWord] >> (2 * (cell % kCellsPerWord))) &
+          3u;
       if (d == kMatch) {
         out.pairs[first + static_cast<std::size_t>(--slot)] = {xOff + i - 1, yOff + j - 1};
         --i, --j;
@@ -197,7 +216,7 @@ private:
   }
 
   Params params_;
-  std::vector<std::uint8_t> directions_;  // rows × (2δ − 1), one direction per band cell
+  std::vector<std::uint32_t> directions_;  // rows × ⌈(2δ − 1)/16⌉ words, 2 direction bits per band cell
   std::vector<std::int32_t> lengths_;     // two rows of band lengths
 };
 
