@@ -7,6 +7,7 @@
 #include <random>
 #include <vector>
 
+#include "imujoint/core/types.hpp"
 #include "support.hpp"
 
 using namespace imujoint;
@@ -178,6 +179,28 @@ TEST_CASE("LcssAligner: identical long signals match every sample; workspace is 
   CHECK(lcss.workspaceBytes() == std::size_t(n * 4 + 2 * 11 * 4));
   lcss.reset();
   CHECK(lcss.workspaceBytes() == 0);
+}
+
+TEST_CASE("keepMatchedX / keepMatchedY select the matched rows of any series") {
+  Eigen::VectorXd x(6), y(5);
+  x << 0, 10, 20, 30, 40, 50;
+  y << 10, 20, 99, 40, 50;
+  LcssAlignerd::Params p;
+  p.epsilon = 0.5;
+  p.delta = 3;
+  p.window = 0;
+  const LcssMatch m = LcssAlignerd(p).match(x, y);
+  // Matches: x[1..2] = y[0..1], x[4..5] = y[3..4] (offset 1 < δ).
+  REQUIRE(m.pairs.size() == 4u);
+  const Eigen::VectorXd kx = keepMatchedX(x, m), ky = keepMatchedY(y, m);
+  CHECK(kx == ky);
+  Samples3<double> pedal(5, 3);
+  for (Eigen::Index r = 0; r < 5; ++r) pedal.row(r) << double(r), 2.0 * r, 3.0 * r;
+  const Samples3<double> kp = keepMatchedY(pedal, m);
+  REQUIRE(kp.rows() == 4);
+  for (std::size_t k = 0; k < 4; ++k) CHECK(kp(Eigen::Index(k), 2) == 3.0 * double(m.pairs[k].second));
+  CHECK_THROWS_WITH_AS(keepMatchedX(x.head(5), m), doctest::Contains("keepMatchedX: series has 5 rows, the match uses row 5"),
+                       Error);
 }
 
 TEST_CASE("LcssAligner rejects bad parameters and input, naming them") {

@@ -220,6 +220,40 @@ private:
   std::vector<std::int32_t> lengths_;     // two rows of band lengths
 };
 
+namespace detail {
+
+template <bool First, class Derived>
+typename Derived::PlainObject lcssSelect(const Eigen::MatrixBase<Derived>& series, const LcssMatch& match,
+                                         const char* name) {
+  const Eigen::Index need = match.pairs.empty() ? 0
+                                                : 1 + (First ? match.pairs.back().first : match.pairs.back().second);
+  IMUJOINT_CHECK(series.rows() >= need, name, ": series has ", series.rows(), " rows, the match uses row ", need - 1,
+                 "; expected the series the match was computed on (or one as long)");
+  typename Derived::PlainObject out(static_cast<Eigen::Index>(match.pairs.size()), series.cols());
+  for (std::size_t k = 0; k < match.pairs.size(); ++k)
+    out.row(static_cast<Eigen::Index>(k)) =
+        series.row(First ? match.pairs[k].first : match.pairs[k].second);
+  return out;
+}
+
+}  // namespace detail
+
+/// The rows of a series kept by a match on its x side: row pairs[k].first for
+/// every k (paper-pipeline.md §6: the IMU methods follow the first series'
+/// indices). Works on any N×k series sampled like x. Throws imujoint::Error when
+/// the series is too short for the match.
+template <class Derived>
+typename Derived::PlainObject keepMatchedX(const Eigen::MatrixBase<Derived>& series, const LcssMatch& match) {
+  return detail::lcssSelect<true>(series, match, "keepMatchedX");
+}
+
+/// The rows kept on the y side: row pairs[k].second (the reference and the pedal
+/// marker follow the second series' indices). Throws as keepMatchedX.
+template <class Derived>
+typename Derived::PlainObject keepMatchedY(const Eigen::MatrixBase<Derived>& series, const LcssMatch& match) {
+  return detail::lcssSelect<false>(series, match, "keepMatchedY");
+}
+
 using LcssAlignerf = LcssAligner<float>;
 using LcssAlignerd = LcssAligner<double>;
 
