@@ -47,12 +47,16 @@ void run(benchmark::State& state, Eigen::Index n, Eigen::Index maxLag, bool reus
 
 }  // namespace
 
-BENCHMARK_F(CrossCorrelationFixture, First10000AllLags)(benchmark::State& state) { run(state, 10000, 9999, false); }
-BENCHMARK_F(CrossCorrelationFixture, First10000AllLagsReused)(benchmark::State& state) {
+BENCHMARK_DEFINE_F(CrossCorrelationFixture, First10000AllLags)(benchmark::State& state) {
+  run(state, 10000, 9999, false);
+}
+BENCHMARK_DEFINE_F(CrossCorrelationFixture, First10000AllLagsReused)(benchmark::State& state) {
   run(state, 10000, 9999, true);
 }
-BENCHMARK_F(CrossCorrelationFixture, Trial124kLag1000)(benchmark::State& state) { run(state, 124000, 1000, false); }
-BENCHMARK_F(CrossCorrelationFixture, Trial124kLag1000Reused)(benchmark::State& state) {
+BENCHMARK_DEFINE_F(CrossCorrelationFixture, Trial124kLag1000)(benchmark::State& state) {
+  run(state, 124000, 1000, false);
+}
+BENCHMARK_DEFINE_F(CrossCorrelationFixture, Trial124kLag1000Reused)(benchmark::State& state) {
   run(state, 124000, 1000, true);
 }
 

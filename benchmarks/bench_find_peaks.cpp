@@ -57,9 +57,13 @@ void run(benchmark::State& state, const Series<S>& x) {
 
 }  // namespace
 
-BENCHMARK_TEMPLATE_F(KneeFixture, FindPeaks124k_double, double)(benchmark::State& state) { run<double, false>(state, *this->x); }
-BENCHMARK_TEMPLATE_F(KneeFixture, FindPeaks124k_float, float)(benchmark::State& state) { run<float, false>(state, *this->x); }
-BENCHMARK_TEMPLATE_F(KneeFixture, FindValleys124k_double, double)(benchmark::State& state) {
+BENCHMARK_TEMPLATE_DEFINE_F(KneeFixture, FindPeaks124k_double, double)(benchmark::State& state) {
+  run<double, false>(state, *this->x);
+}
+BENCHMARK_TEMPLATE_DEFINE_F(KneeFixture, FindPeaks124k_float, float)(benchmark::State& state) {
+  run<float, false>(state, *this->x);
+}
+BENCHMARK_TEMPLATE_DEFINE_F(KneeFixture, FindValleys124k_double, double)(benchmark::State& state) {
   run<double, true>(state, *this->x);
 }
 

@@ -87,9 +87,9 @@ void run(benchmark::State& state, const Trial& trial, Eigen::Index window, bool 
 
 }  // namespace
 
-BENCHMARK_F(LcssFixture, WholeSignal124k)(benchmark::State& state) { run(state, *trial, 0); }
-BENCHMARK_F(LcssFixture, WholeSignal124kFresh)(benchmark::State& state) { run(state, *trial, 0, true); }
-BENCHMARK_F(LcssFixture, Windows5000_124k)(benchmark::State& state) { run(state, *trial, 5000); }
+BENCHMARK_DEFINE_F(LcssFixture, WholeSignal124k)(benchmark::State& state) { run(state, *trial, 0); }
+BENCHMARK_DEFINE_F(LcssFixture, WholeSignal124kFresh)(benchmark::State& state) { run(state, *trial, 0, true); }
+BENCHMARK_DEFINE_F(LcssFixture, Windows5000_124k)(benchmark::State& state) { run(state, *trial, 5000); }
 
 BENCHMARK_REGISTER_F(LcssFixture, WholeSignal124k)->Unit(benchmark::kMillisecond);
 BENCHMARK_REGISTER_F(LcssFixture, WholeSignal124kFresh)->Unit(benchmark::kMillisecond);

@@ -199,8 +199,8 @@ TEST_CASE("keepMatchedX / keepMatchedY select the matched rows of any series") {
   const Samples3<double> kp = keepMatchedY(pedal, m);
   REQUIRE(kp.rows() == 4);
   for (std::size_t k = 0; k < 4; ++k) CHECK(kp(Eigen::Index(k), 2) == 3.0 * double(m.pairs[k].second));
-  CHECK_THROWS_WITH_AS(keepMatchedX(x.head(5), m), doctest::Contains("keepMatchedX: series has 5 rows, the match uses row 5"),
-                       Error);
+  CHECK_THROWS_WITH_AS(keepMatchedX(x.head(5), m),
+                       doctest::Contains("keepMatchedX: series has 5 rows, the match uses row 5"), Error);
 }
 
 TEST_CASE("LcssAligner rejects bad parameters and input, naming them") {

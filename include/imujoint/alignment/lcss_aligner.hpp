@@ -62,9 +62,12 @@ template <class Scalar>
 class LcssAligner {
 public:
   struct Params {
-    Scalar epsilon = Scalar(6);  ///< [signal units, deg for knee angles] strict |x[i] − y[j]| < ε; > 0. Default 6 (paper: 6°).
-    Eigen::Index delta = 6;      ///< [samples] strict |i − j| < δ within a window; >= 1. Default 6 (paper).
-    Eigen::Index window = 5000;  ///< [samples] window length W; 0 = the whole signal as one window. Default 5000 (paper).
+    /// [signal units: deg for knee angles] strict |x[i] − y[j]| < ε; > 0. Default 6 (paper: 6°).
+    Scalar epsilon = Scalar(6);
+    /// [samples] strict |i − j| < δ, i and j counted from the window start; >= 1. Default 6 (paper).
+    Eigen::Index delta = 6;
+    /// [samples] window length W; 0 = the whole signal as one window. Default 5000 (paper).
+    Eigen::Index window = 5000;
   };
 
   /// Throws imujoint::Error for ε not finite or <= 0, δ < 1, window < 0.
@@ -197,9 +200,8 @@ private:
     while (slot > 0) {
       IMUJOINT_ASSERT(i >= 1 && j >= 1);
       const auto cell = static_cast<std::size_t>(k);
-      const std::uint32_t d =
-          (directions_[static_cast<std::size_t>(i - 1) * stride + cell / kCellsPerWord] >> (2 * (cell % kCellsPerWord))) &
-          3u;
+      const std::uint32_t packed = directions_[static_cast<std::size_t>(i - 1) * stride + cell / kCellsPerWord];
+      const std::uint32_t d = (packed >> (2 * (cell % kCellsPerWord))) & 3u;
       if (d == kMatch) {
         out.pairs[first + static_cast<std::size_t>(--slot)] = {xOff + i - 1, yOff + j - 1};
         --i, --j;
