@@ -68,11 +68,13 @@ std::vector<Peak<typename Derived::Scalar>> findExtrema(const Eigen::MatrixBase<
                  minProminence, "; expected a finite value >= 0");
   const auto& x = signal.derived();
   const Eigen::Index n = x.size();
-  if (x.array().isInf().any())
-    for (Eigen::Index i = 0; i < n; ++i)
+  bool hasNan = false;
+  if (!x.allFinite())  // one vectorised pass in the common all-finite case
+    for (Eigen::Index i = 0; i < n; ++i) {
       IMUJOINT_CHECK(!std::isinf(x(i)), name, ": infinite value ", x(i), " at sample ", i,
                      "; expected finite numbers or NaN (a border)");
-  const bool hasNan = x.array().isNaN().any();
+      hasNan = hasNan || std::isnan(x(i));
+    }
   const auto at = [&x](Eigen::Index i) -> Scalar {
     if constexpr (Sign > 0) return x(i);
     else return -x(i);
