@@ -59,13 +59,16 @@ struct RmseSummary {
 template <class Scalar>
 class CycleSegmenter {
 public:
+  /// Angles are in the reference's own unit. The defaults are the paper's, in
+  /// degrees (its knee angles are reported in degrees); for a knee angle in rad
+  /// scale the three prominences by kRadPerDeg.
   struct Params {
-    Scalar cycleProminence = Scalar(8);    ///< [deg] minimum prominence of a cycle-start peak; >= 0. Default 8.
-    Scalar sampleRate = Scalar(100);       ///< [Hz] fs, for the cadence; > 0. Default 100.
-    Eigen::Index excludedLastCycles = 3;  ///< [cycles] last cycles left out of the RMSE statistics; >= 0. Default 3.
-    Eigen::Index lastCycles = 10;         ///< [cycles] N of the "last N cycles" statistics; >= 1. Default 10.
-    Scalar maximumProminence = Scalar(10);  ///< [deg] minimum prominence of a knee-maximum peak; >= 0. Default 10.
-    Scalar minimumProminence = Scalar(9);   ///< [deg] minimum prominence of a knee-minimum valley; >= 0. Default 9.
+    Scalar cycleProminence = Scalar(8);     ///< [deg] least prominence of a cycle-start peak; >= 0. Default 8.
+    Scalar sampleRate = Scalar(100);        ///< [Hz] fs, for the cadence; > 0. Default 100.
+    Eigen::Index excludedLastCycles = 3;    ///< [cycles] last cycles left out of the RMSE statistics; >= 0. Default 3.
+    Eigen::Index lastCycles = 10;           ///< [cycles] N of the "last N cycles" RMSE statistics; >= 1. Default 10.
+    Scalar maximumProminence = Scalar(10);  ///< [deg] least prominence of a knee-maximum peak; >= 0. Default 10.
+    Scalar minimumProminence = Scalar(9);   ///< [deg] least prominence of a knee-minimum valley; >= 0. Default 9.
   };
 
   /// One crank cycle: samples begin..end, both included (two consecutive peaks).
@@ -78,7 +81,7 @@ public:
 
   const Params& params() const { return params_; }
 
-  /// Cuts the reference knee angle (deg, finite; the optical gaps filled) into
+  /// Cuts the reference knee angle (finite; the optical gaps filled) into
   /// cycles and keeps a copy for rmse(). Throws imujoint::Error for a non-vector
   /// or a non-finite sample (named), leaving the previous state unchanged.
   template <class Derived>
@@ -123,7 +126,7 @@ public:
   }
   /// [rpm] mean ± 2·SD of the cadence over every cycle.
   CycleStats<Scalar> cadence() const { return cycleStats(cadenceRpm()); }
-  /// [deg] knee maximum and minimum statistics of the reference (Table 1).
+  /// Knee maximum and minimum statistics of the reference, in its unit (Table 1).
   const CycleStats<Scalar>& kneeMaximum() const { return kneeMaximum_; }
   const CycleStats<Scalar>& kneeMinimum() const { return kneeMinimum_; }
 
@@ -179,7 +182,7 @@ private:
   static Params checked(const Params& p) {
     const auto prominence = [](Scalar v, const char* name) {
       IMUJOINT_CHECK(std::isfinite(v) && v >= Scalar(0), "CycleSegmenter: ", name, " = ", v,
-                     " deg; expected a finite prominence >= 0");
+                     "; expected a finite prominence >= 0");
     };
     prominence(p.cycleProminence, "cycleProminence");
     prominence(p.maximumProminence, "maximumProminence");
