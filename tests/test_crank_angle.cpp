@@ -112,8 +112,8 @@ TEST_CASE_TEMPLATE("figure form 360° − wrap360(ψ)", S, float, double) {
   const Series<S> f = figureCrankAnglesDeg(psi);
   CHECK(f(0) == S(360));
   CHECK(double(f(2)) == doctest::Approx(90.0).epsilon(1e-6));
-  // wrap360 never returns 360 (a tiny negative angle rounds up to it).
-  CHECK(detail::wrap360(S(-1e-30)) < S(360));
+  // The range is (0°, 360°]: a tiny negative ψ (whose wrap would round to 360°) gives 360°, not 0°.
+  CHECK(figureCrankAngleDeg(S(-1e-30)) == S(360));
 }
 
 // The simulated pedal marker is centre + r·(sin ψ, ·, cos ψ) plus 0.5 mm noise
@@ -139,7 +139,7 @@ TEST_CASE("simulated pedal marker: the fitted crank angle follows the true crank
   for (Eigen::Index k = 0; k < pedal.rows(); ++k) {
     if (std::isnan(psi(k))) continue;
     const double trueDeg = truth.crankDeg(s.trial.reference.time[std::size_t(k)]);
-    const double err = std::remainder(detail::wrap360(psi(k) * kDegPerRad) - trueDeg, 360.0);
+    const double err = std::remainder(wrap360(psi(k) * kDegPerRad) - trueDeg, 360.0);
     worst = std::max(worst, std::abs(err));
     ss += err * err;
     ++used;

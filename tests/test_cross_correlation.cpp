@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include <imujoint/joint_angle.hpp>
+#include <imujoint/joint/reference_angle.hpp>
 #include <imujoint/sim.hpp>
 
 #include "support.hpp"

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <Eigen/Dense>
 
+#include "imujoint/core/angles.hpp"
 #include "imujoint/core/error.hpp"
 #include "imujoint/core/types.hpp"
 
@@ -38,13 +39,6 @@ void checkPedalPath(const Eigen::MatrixBase<Derived>& pedal, const char* name) {
     for (Eigen::Index c = 0; c < 3; ++c)
       IMUJOINT_CHECK(!std::isinf(pedal(i, c)), name, ": pedal marker has an infinite value at frame ", i,
                      ", column ", c, "; expected finite coordinates or NaN (occluded)");
-}
-
-/// [0, 360) for finite degrees (a rounding result of 360 maps to 0).
-template <class Scalar>
-inline Scalar wrap360(Scalar deg) {
-  Scalar w = deg - Scalar(360) * std::floor(deg / Scalar(360));
-  return w >= Scalar(360) ? Scalar(0) : w;
 }
 
 }  // namespace detail
@@ -174,7 +168,7 @@ Series<typename Derived::Scalar> crankAngle(const Eigen::MatrixBase<Derived>& pe
 /// (0°, 360°] (ψ = 0 gives 360°). NaN stays NaN.
 template <class Scalar>
 inline Scalar figureCrankAngleDeg(Scalar psi) {
-  return Scalar(360) - detail::wrap360(psi * Scalar(kDegPerRad));
+  return Scalar(360) - wrap360(psi * Scalar(kDegPerRad));
 }
 
 /// figureCrankAngleDeg for every sample of a series.
