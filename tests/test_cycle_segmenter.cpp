@@ -13,11 +13,12 @@ using namespace imujoint;
 
 namespace {
 
-// 100 + 35·sin(2π n / 64): crests at n = 16 + 64·k exactly (value 135), troughs 65.
+// (100° + 35°·sin(2π n / 64)) in rad (the library's unit): crests at n = 16 + 64·k
+// exactly (135°), troughs 65°.
 template <class S>
 Series<S> sineReference(Eigen::Index periods) {
   Series<S> r(64 * periods + 1);
-  for (Eigen::Index n = 0; n < r.size(); ++n) r(n) = S(100.0 + 35.0 * std::sin(2.0 * kPi * double(n) / 64.0));
+  for (Eigen::Index n = 0; n < r.size(); ++n) r(n) = S((100.0 + 35.0 * std::sin(2.0 * kPi * double(n) / 64.0)) * kRadPerDeg);
   return r;
 }
 
@@ -42,17 +43,17 @@ TEST_CASE_TEMPLATE("cycles run peak to peak; cadence, knee extremes and RMSE are
   CHECK(seg.cadence().twoSd == doctest::Approx(0.0).epsilon(1e-5));
   // Knee maximum 135 at every crest; minimum 65 at n = 48 + 64·k (30 troughs).
   CHECK(seg.kneeMaximum().count == 30);
-  CHECK(double(seg.kneeMaximum().mean) == doctest::Approx(135.0).epsilon(1e-6));
+  CHECK(double(seg.kneeMaximum().mean) == doctest::Approx(135.0 * kRadPerDeg).epsilon(1e-6));
   CHECK(seg.kneeMinimum().count == 30);
-  CHECK(double(seg.kneeMinimum().mean) == doctest::Approx(65.0).epsilon(1e-6));
+  CHECK(double(seg.kneeMinimum().mean) == doctest::Approx(65.0 * kRadPerDeg).epsilon(1e-6));
 
-  // Signals: ref + 2 (RMSE 2), ref ± 3 alternating per sample (RMSE 3), ref + noise (direct sum).
+  // Signals: ref + 2° (RMSE 2°), ref ± 3° alternating per sample (RMSE 3°), ref + noise (direct sum).
   std::mt19937 rng(4);
-  std::normal_distribution<double> noise(0.0, 1.5);
+  std::normal_distribution<double> noise(0.0, 1.5 * kRadPerDeg);
   Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> signals(ref.size(), 3);
   for (Eigen::Index n = 0; n < ref.size(); ++n) {
-    signals(n, 0) = ref(n) + S(2);
-    signals(n, 1) = ref(n) + S(n % 2 == 0 ? 3 : -3);
+    signals(n, 0) = ref(n) + S(2 * kRadPerDeg);
+    signals(n, 1) = ref(n) + S((n % 2 == 0 ? 3 : -3) * kRadPerDeg);
     signals(n, 2) = ref(n) + S(noise(rng));
   }
   const auto rmse = seg.rmse(signals);
@@ -60,8 +61,8 @@ TEST_CASE_TEMPLATE("cycles run peak to peak; cadence, knee extremes and RMSE are
   REQUIRE(seg.usedCycles() == 26);
   const double tol = test::tol<S>(1e-12, 1e-4);
   for (Eigen::Index k = 0; k < rmse.rows(); ++k) {
-    CHECK(double(rmse(k, 0)) == doctest::Approx(2.0).epsilon(tol));
-    CHECK(double(rmse(k, 1)) == doctest::Approx(3.0).epsilon(tol));
+    CHECK(double(rmse(k, 0)) == doctest::Approx(2.0 * kRadPerDeg).epsilon(tol));
+    CHECK(double(rmse(k, 1)) == doctest::Approx(3.0 * kRadPerDeg).epsilon(tol));
     double sum = 0.0;
     const auto& cy = seg.cycles()[std::size_t(k)];
     for (Eigen::Index n = cy.begin; n <= cy.end; ++n)
@@ -72,7 +73,7 @@ TEST_CASE_TEMPLATE("cycles run peak to peak; cadence, knee extremes and RMSE are
   REQUIRE(summary.size() == 3u);
   CHECK(summary[0].wholeTrial.count == 26);
   CHECK(summary[0].lastCycles.count == 10);
-  CHECK(double(summary[1].wholeTrial.mean) == doctest::Approx(3.0).epsilon(tol));
+  CHECK(double(summary[1].wholeTrial.mean) == doctest::Approx(3.0 * kRadPerDeg).epsilon(tol));
   // The last-10 statistics are those of the last ten used cycles.
   const Series<S> tail = rmse.col(2).tail(10);
   const CycleStats<S> expectTail = cycleStats(tail);
@@ -105,7 +106,7 @@ TEST_CASE("every simulated cycle is found and the cadence matches the truth") {
   const double fs = 100.0;
   const Eigen::Index n = static_cast<Eigen::Index>(std::floor(s.trial.duration * fs));
   Eigen::VectorXd knee(n);
-  for (Eigen::Index j = 0; j < n; ++j) knee(j) = truth.kneeDeg(double(j) / fs);
+  for (Eigen::Index j = 0; j < n; ++j) knee(j) = truth.kneeDeg(double(j) / fs) * kRadPerDeg;  // rad
   CycleSegmenterd seg;
   seg.segment(knee);
   const auto& starts = s.truth.cycleStarts;
@@ -140,13 +141,14 @@ TEST_CASE("every simulated cycle is found and the cadence matches the truth") {
   double lower = 0.0;
   for (std::size_t k = 0; k < expected; ++k)
     lower += std::min(truth.kneeDeg(starts[k] - 0.01), truth.kneeDeg(starts[k] + 0.01));
-  lower /= double(expected);
+  lower *= kRadPerDeg / double(expected);
+  const double kneeMax = s.truth.kneeMaxDeg * kRadPerDeg, kneeMin = s.truth.kneeMinDeg * kRadPerDeg;
   CHECK(seg.kneeMaximum().count == Eigen::Index(expected));
-  CHECK(seg.kneeMaximum().mean <= s.truth.kneeMaxDeg + 1e-9);
+  CHECK(seg.kneeMaximum().mean <= kneeMax + 1e-9);
   CHECK(seg.kneeMaximum().mean >= lower - 1e-9);
   CHECK(seg.kneeMinimum().count >= Eigen::Index(expected) - 1);
   CHECK(seg.kneeMinimum().count <= Eigen::Index(expected));
-  CHECK(seg.kneeMinimum().mean >= s.truth.kneeMinDeg - 1e-9);
+  CHECK(seg.kneeMinimum().mean >= kneeMin - 1e-9);
 }
 
 TEST_CASE("CycleSegmenter rejects bad parameters and input, leaving its state unchanged") {

@@ -62,8 +62,9 @@ template <class Scalar>
 class LcssAligner {
 public:
   struct Params {
-    /// [signal units: deg for knee angles] strict |x[i] − y[j]| < ε; > 0. Default 6 (paper: 6°).
-    Scalar epsilon = Scalar(6);
+    /// [signal units; rad for the library's angles] strict |x[i] − y[j]| < ε; > 0.
+    /// Default the paper's 6° in rad (0.1047); set 6 for signals in degrees.
+    Scalar epsilon = Scalar(6 * kRadPerDeg);
     /// [samples] strict |i − j| < δ, i and j counted from the window start; >= 1. Default 6 (paper).
     Eigen::Index delta = 6;
     /// [samples] window length W; 0 = the whole signal as one window. Default 5000 (paper).

@@ -59,16 +59,22 @@ struct RmseSummary {
 template <class Scalar>
 class CycleSegmenter {
 public:
-  /// Angles are in the reference's own unit. The defaults are the paper's, in
-  /// degrees (its knee angles are reported in degrees); for a knee angle in rad
-  /// scale the three prominences by kRadPerDeg.
+  /// Angles in rad (the library's unit; the reference knee angle of
+  /// joint/reference_angle.hpp is in rad); the defaults are the paper's degrees
+  /// converted. For a reference in degrees set the prominences in degrees.
   struct Params {
-    Scalar cycleProminence = Scalar(8);     ///< [deg] least prominence of a cycle-start peak; >= 0. Default 8.
-    Scalar sampleRate = Scalar(100);        ///< [Hz] fs, for the cadence; > 0. Default 100.
-    Eigen::Index excludedLastCycles = 3;    ///< [cycles] last cycles left out of the RMSE statistics; >= 0. Default 3.
-    Eigen::Index lastCycles = 10;           ///< [cycles] N of the "last N cycles" RMSE statistics; >= 1. Default 10.
-    Scalar maximumProminence = Scalar(10);  ///< [deg] least prominence of a knee-maximum peak; >= 0. Default 10.
-    Scalar minimumProminence = Scalar(9);   ///< [deg] least prominence of a knee-minimum valley; >= 0. Default 9.
+    /// [rad] least prominence of a cycle-start peak; >= 0. Default 8° (0.1396 rad).
+    Scalar cycleProminence = Scalar(8 * kRadPerDeg);
+    /// [Hz] fs, for the cadence; > 0. Default 100.
+    Scalar sampleRate = Scalar(100);
+    /// [cycles] last cycles left out of the RMSE statistics; >= 0. Default 3.
+    Eigen::Index excludedLastCycles = 3;
+    /// [cycles] N of the "last N cycles" RMSE statistics; >= 1. Default 10.
+    Eigen::Index lastCycles = 10;
+    /// [rad] least prominence of a knee-maximum peak; >= 0. Default 10° (0.1745 rad).
+    Scalar maximumProminence = Scalar(10 * kRadPerDeg);
+    /// [rad] least prominence of a knee-minimum valley; >= 0. Default 9° (0.1571 rad).
+    Scalar minimumProminence = Scalar(9 * kRadPerDeg);
   };
 
   /// One crank cycle: samples begin..end, both included (two consecutive peaks).
