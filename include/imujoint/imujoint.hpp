@@ -10,4 +10,5 @@
 #include "imujoint/signal.hpp"
 #include "imujoint/joint.hpp"
 #include "imujoint/alignment.hpp"
+#include "imujoint/cycles.hpp"
 #include "imujoint/metrics.hpp"

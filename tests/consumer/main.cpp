@@ -30,5 +30,25 @@ int main() {
   const imujoint::MisalignmentResult<double> g = ms.bruteForce(a, b);
   const double closedErr = (c.rotation - m).norm(), gridErr = (g.rotation - m).norm();
   std::printf("MisalignmentSearch: closed form error %.3g, brute force error %.3g\n", closedErr, gridErr);
-  return err < 1e-12 && tilt < 1e-6 && closedErr < 1e-9 && gridErr < 2e-3 ? 0 : 1;
+  // The time-alignment and cycle calls of issue 9, exactly as an outside program writes them.
+  bool alignOk = true;
+  {
+    using namespace imujoint;
+    const Eigen::Index n = 400;
+    Eigen::VectorXd x(n), y(n), signal(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      x(i) = 40.0 * std::sin(0.05 * double(i));
+      y(i) = 40.0 * std::sin(0.05 * double(i - 7));  // y lags x by 7 samples: y[n + 7] = x[n]
+      signal(i) = x(i);
+    }
+    LcssAligner<double>::Params lp;
+    lp.epsilon = 6.0; lp.delta = 6; lp.window = 0;
+    LcssAligner<double> lcss(lp);
+    auto lm = lcss.match(x, y);
+    std::vector<Peak<double>> pk = findPeaks(signal, 8.0);
+    Eigen::Index L = crossCorrelationLag(x, y, 50);
+    std::printf("LCSS: %zu pairs; findPeaks: %zu peaks; lag %ld\n", lm.pairs.size(), pk.size(), long(L));
+    alignOk = !lm.pairs.empty() && pk.size() == 3 && L == 7;
+  }
+  return err < 1e-12 && tilt < 1e-6 && closedErr < 1e-9 && gridErr < 2e-3 && alignOk ? 0 : 1;
 }

@@ -30,6 +30,9 @@ struct CrankCircle {
   Eigen::Index frames = 0;         ///< frames used (finite x and z)
 };
 
+using CrankCirclef = CrankCircle<float>;
+using CrankCircled = CrankCircle<double>;
+
 namespace detail {
 
 template <class Derived>
