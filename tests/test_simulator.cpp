@@ -54,9 +54,10 @@ TEST_CASE("resting accelerometer reads 1 g in the written CSV (errors bounded by
   for (const char* file : {"thigh_acc.csv", "shank_acc.csv"}) {
     const io::MetabaseStream acc = io::readMetabaseCsv(dir / file);
     REQUIRE(acc.quantity == io::MetabaseQuantity::Acceleration);
-    // Bound per sample: |S·g + b + n| − 1 ≤ scale + √3·offset + √3·(5σ + lsb/2).
+    // Bound per sample: |S·g + b + n| − 1 ≤ scale + √3·offset + √3·(5σ + lsb/2 + 0.0005),
+    // the last term the file's 3-decimal rounding of the quantised value.
     const sim::AccErrorModel& e = p.thigh.acc;
-    const double bound = e.scaleErrorMax + std::sqrt(3.0) * (e.offsetMax + 5.0 * e.noise + 0.5 * e.lsb);
+    const double bound = e.scaleErrorMax + std::sqrt(3.0) * (e.offsetMax + 5.0 * e.noise + 0.5 * e.lsb + 0.0005);
     int checked = 0;
     for (std::size_t k = 0; k < acc.size(); ++k) {
       if (acc.epochMs[k] - p.clock.startEpochMs > 19000) break;  // stationary part only
@@ -84,7 +85,8 @@ TEST_CASE("resting accelerometer with noise and quantisation only averages to 1 
     for (std::size_t k = 0; k < acc.size() && acc.epochMs[k] - p.clock.startEpochMs < 19000; ++k, ++n)
       sum += acc.values.row(static_cast<Eigen::Index>(k)).norm();
     // E|g + n| = 1 + σ² to first order (σ = 0.002 g: 4e-6); the mean of ~1900 samples has
-    // SD σ/√n ≈ 5e-5 g; quantisation (0.001 g) biases the magnitude by far less than 5e-4.
+    // SD σ/√n ≈ 5e-5 g; quantisation (1/2048 g) and the file's 3 decimals bias the
+    // magnitude by far less than 5e-4 (σ spreads each over many steps, so they average out).
     CHECK(std::abs(sum / n - 1.0) < 5e-4);
   }
 }
@@ -515,12 +517,13 @@ TEST_CASE("IMU streams: 8-12 ms jittered integer-ms intervals, separate start ep
   }
   std::sort(firsts.begin(), firsts.end());
   CHECK(std::unique(firsts.begin(), firsts.end()) - firsts.begin() >= 3);
-  // Gyro values are whole multiples of 0.061 deg/s, accelerometer of 0.001 g.
+  // BMI160 steps: gyro values are whole multiples of 1/16.4 deg/s (±2000 deg/s),
+  // accelerometer values of 1/2048 g (±16 g).
   for (Eigen::Index k = 0; k < 200; ++k)
     for (int i = 0; i < 3; ++i) {
-      const double dps = s.trial.thigh.gyro.values(k, i) * kDegPerRad / 0.061;
+      const double dps = s.trial.thigh.gyro.values(k, i) * kDegPerRad * 16.4;
       CHECK(std::abs(dps - std::round(dps)) < 1e-6);
-      const double g = s.trial.shank.acc.values(k, i) / kGravity / 0.001;
+      const double g = s.trial.shank.acc.values(k, i) / kGravity * 2048.0;
       CHECK(std::abs(g - std::round(g)) < 1e-6);
     }
 }

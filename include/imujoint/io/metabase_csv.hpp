@@ -5,10 +5,11 @@
 ///     epoc (ms),timestamp (+0200),elapsed (s),x-axis (g),y-axis (g),z-axis (g)
 ///     1673511300123,2023-01-12T10:15:00.123,0.000,0.012,-0.998,0.045
 ///
-/// for an accelerometer (g), `x-axis (deg/s),...` for a gyroscope. `epoc` is the device
+/// for an accelerometer (g), `x-axis (deg/s),...` for a gyroscope (SI spellings
+/// m/s^2 and rad/s are accepted too: io/metabase_header.hpp). `epoc` is the device
 /// clock in ms since 1970 (UTC); `timestamp` the same instant in local time with the
 /// offset named in the header; `elapsed` seconds since the file's first sample.
-/// The reader keeps the file's units (g, deg/s) and offers `valuesSi()` (m/s², rad/s,
+/// The reader keeps the file's units (g, deg/s or SI) and offers `valuesSi()` (m/s², rad/s,
 /// the library's units); repeated epochs are kept (dropRepeatedEpochs() removes them,
 /// as the paper's authors did); epochs going backwards are an error. Reader errors name
 /// the file and the line: "thigh_acc.csv line 17: expected 6 comma-separated fields, got 5".
@@ -21,6 +22,7 @@
 #include "imujoint/core/error.hpp"
 #include "imujoint/core/types.hpp"
 #include "imujoint/io/csv_text.hpp"
+#include "imujoint/io/metabase_header.hpp"
 
 namespace imujoint::io {
 
@@ -30,14 +32,15 @@ enum class MetabaseQuantity { Acceleration, AngularRate };
 /// One MetaBase stream: epoch milliseconds and three axes in the file's units.
 struct MetabaseStream {
   MetabaseQuantity quantity = MetabaseQuantity::Acceleration;
+  MetabaseUnits units = MetabaseUnits::Native;  ///< Native: g / deg/s (MetaBase); Si: m/s² / rad/s
   int utcOffsetMinutes = 120;          ///< [min] offset of the timestamp column (header "(+0200)")
   std::vector<std::int64_t> epochMs;   ///< [ms since 1970, UTC]
-  Samples3<double> values;             ///< g (Acceleration) or deg/s (AngularRate)
+  Samples3<double> values;             ///< g or m/s² (Acceleration), deg/s or rad/s (AngularRate)
 
   std::size_t size() const { return epochMs.size(); }
-  /// The values in the library's units: m/s² (× 9.81) or rad/s.
+  /// The values in the library's units: m/s² (g × 9.81) or rad/s.
   Samples3<double> valuesSi() const {
-    return values * (quantity == MetabaseQuantity::Acceleration ? kGravity : kRadPerDeg);
+    return values * metabaseToSiFactor(quantity == MetabaseQuantity::AngularRate, units);
   }
 };
 
@@ -95,8 +98,9 @@ inline std::string offsetText(int minutes) {
 }  // namespace csvtext
 
 /// The header line of a MetaBase file (without newline).
-inline std::string metabaseHeader(MetabaseQuantity q, int utcOffsetMinutes) {
-  const char* unit = q == MetabaseQuantity::Acceleration ? "g" : "deg/s";
+inline std::string metabaseHeader(MetabaseQuantity q, int utcOffsetMinutes,
+                                  MetabaseUnits units = MetabaseUnits::Native) {
+  const char* unit = metabaseUnitText(q == MetabaseQuantity::AngularRate, units);
   return std::string("epoc (ms),timestamp (") + csvtext::offsetText(utcOffsetMinutes) + "),elapsed (s),x-axis (" +
          unit + "),y-axis (" + unit + "),z-axis (" + unit + ")";
 }
@@ -116,7 +120,7 @@ inline void writeMetabaseCsv(const std::filesystem::path& path, const MetabaseSt
   }
   std::string out;
   out.reserve(64 + n * 72);
-  out += metabaseHeader(s.quantity, s.utcOffsetMinutes);
+  out += metabaseHeader(s.quantity, s.utcOffsetMinutes, s.units);
   out += '\n';
   for (std::size_t k = 0; k < n; ++k) {
     const auto row = static_cast<Eigen::Index>(k);
@@ -151,26 +155,28 @@ inline MetabaseStream readMetabaseCsv(const std::filesystem::path& path) {
   const std::string_view f0 = csvtext::trim(f[0]), f1 = csvtext::trim(f[1]), f3 = csvtext::trim(f[3]);
   IMUJOINT_CHECK(f0 == "epoc (ms)" || f0 == "epoch (ms)", name, " line 1: first column '", std::string(f0),
                  "', expected 'epoc (ms)'");
-  if (f3 == "x-axis (g)") {
-    s.quantity = MetabaseQuantity::Acceleration;
-  } else if (f3 == "x-axis (deg/s)") {
-    s.quantity = MetabaseQuantity::AngularRate;
-  } else {
-    imujoint::detail::fail(name, " line 1: fourth column '", std::string(f3), "', expected 'x-axis (g)' or 'x-axis (deg/s)'");
-  }
-  // The y and z columns must carry the same unit as x.
-  const std::string unit = s.quantity == MetabaseQuantity::Acceleration ? "(g)" : "(deg/s)";
+  MetabaseAxisUnit unit;
+  IMUJOINT_CHECK(parseMetabaseAxisColumn(f3, 'x', unit), name, " line 1: fourth column '", std::string(f3),
+                 "', expected 'x-axis (unit)' with unit ", metabaseAcceptedUnits());
+  s.quantity = unit.angularRate ? MetabaseQuantity::AngularRate : MetabaseQuantity::Acceleration;
+  s.units = unit.units;
+  // The y and z columns must carry the same unit as x (any spelling of it).
   for (std::size_t i = 4; i < 6; ++i) {
-    const std::string expectedColumn = std::string(i == 4 ? "y" : "z") + "-axis " + unit;
-    IMUJOINT_CHECK(csvtext::trim(f[i]) == expectedColumn, name, " line 1: column ", i + 1, " '",
-                   std::string(csvtext::trim(f[i])), "', expected '", expectedColumn, "'");
+    const char axis = i == 4 ? 'y' : 'z';
+    const std::string expectedColumn = std::string(1, axis) + "-axis (" + metabaseUnitText(unit.angularRate, unit.units) + ")";
+    MetabaseAxisUnit other;
+    IMUJOINT_CHECK(parseMetabaseAxisColumn(csvtext::trim(f[i]), axis, other) &&
+                       other.angularRate == unit.angularRate && other.units == unit.units,
+                   name, " line 1: column ", i + 1, " '", std::string(csvtext::trim(f[i])), "', expected '",
+                   expectedColumn, "'");
   }
-  // "timestamp (+0200)": the offset is informative only (epoc is UTC); keep it when present.
-  std::int64_t hours = 0, minutes = 0;
-  if (f1.size() == 17 && f1.substr(0, 11) == "timestamp (" && (f1[11] == '+' || f1[11] == '-') &&
-      csvtext::parseInt(f1.substr(12, 2), hours) && csvtext::parseInt(f1.substr(14, 2), minutes)) {
-    s.utcOffsetMinutes = static_cast<int>((f1[11] == '-' ? -1 : 1) * (60 * hours + minutes));
-  }
+  // "timestamp (+0200)": the offset is informative only (epoc is UTC); kept when present,
+  // a malformed one is a bad header.
+  bool hasOffset = false;
+  int offset = 0;
+  IMUJOINT_CHECK(parseMetabaseTimestampColumn(f1, hasOffset, offset), name, " line 1: second column '",
+                 std::string(f1), "', expected 'timestamp (+hhmm)' (UTC offset, hh <= 23, mm <= 59)");
+  if (hasOffset) s.utcOffsetMinutes = offset;
   std::vector<double> values;
   values.reserve(text.size() / 20);
   s.epochMs.reserve(text.size() / 60);
@@ -203,6 +209,7 @@ inline MetabaseStream readMetabaseCsv(const std::filesystem::path& path) {
 inline MetabaseStream dropRepeatedEpochs(const MetabaseStream& s) {
   MetabaseStream out;
   out.quantity = s.quantity;
+  out.units = s.units;
   out.utcOffsetMinutes = s.utcOffsetMinutes;
   std::vector<Eigen::Index> keep;
   for (std::size_t k = 0; k < s.epochMs.size(); ++k)

@@ -43,7 +43,9 @@ struct GyroErrorModel {
   double biasRandomWalk = 0.001;  ///< [deg/s/√s] random walk of the bias. Default 0.001.
   double noise = 0.07;           ///< [deg/s] white noise SD per sample (BMI160-like). Default 0.07.
   double scaleErrorMax = 0.005;  ///< [1] scale error per axis, uniform in ±max. Default 0.005.
-  double lsb = 0.061;            ///< [deg/s] quantisation step (MetaMotionR ±2000 deg/s); 0 = none. Default 0.061.
+  /// [deg/s] quantisation step; 0 = none. Default 1/16.4: the BMI160 of a MetaMotionR at
+  /// ±2000 deg/s gives 16.4 LSB per deg/s, so the files print round(k/16.4, 3) deg/s.
+  double lsb = 1.0 / 16.4;
   double range = 2000.0;         ///< [deg/s] saturation. Default 2000.
   /// No errors at all (no quantisation either): the true body angular velocity.
   static GyroErrorModel none() { return {0.0, 0.0, 0.0, 0.0, 0.0, 2000.0}; }
@@ -54,7 +56,9 @@ struct AccErrorModel {
   double offsetMax = 0.02;       ///< [g] constant offset per axis, uniform in ±offsetMax. Default 0.02.
   double noise = 0.002;          ///< [g] white noise SD per sample. Default 0.002.
   double scaleErrorMax = 0.005;  ///< [1] scale error per axis, uniform in ±max. Default 0.005.
-  double lsb = 0.001;            ///< [g] quantisation step (MetaBase resolution); 0 = none. Default 0.001.
+  /// [g] quantisation step; 0 = none. Default 1/2048: the BMI160 at ±16 g (the saturation
+  /// below) gives 2048 LSB per g; the files print round(k/2048, 3) g.
+  double lsb = 1.0 / 2048.0;
   double range = 16.0;           ///< [g] saturation. Default 16.
   static AccErrorModel none() { return {0.0, 0.0, 0.0, 0.0, 16.0}; }
 };

@@ -1,0 +1,163 @@
+#pragma once
+/// \file
+/// Occluded frames of reference.csv (docs/pipeline.md §5): the paper fills them by
+/// linear interpolation of the matrix elements before computing the reference
+/// knee angle (eqs. 8–10). fillReferenceGaps() does that for runs of up to
+/// ReferenceGapParams::maxGapFrames occluded frames and reports the longer ones.
+///
+/// - A rigid body's frame is occluded when any of its nine entries is NaN (the
+///   reader's `nan` or empty field), the pedal marker's when any coordinate is.
+/// - A short run between valid frames a and b is filled at frame k, with
+///   w = (t_k − t_a)/(t_b − t_a), by M = (1 − w)·R_a + w·R_b, which is no longer a
+///   rotation, and then by the rotation nearest to M in the Frobenius norm
+///   (the orthogonal factor of the polar decomposition M = R·P, P symmetric positive).
+///   For a turn by Δ about a fixed axis this is R_a turned by
+///   φ = atan2(w·sin Δ, 1 − w + w·cos Δ) instead of w·Δ: exact at w = 0, ½ and 1 and
+///   off by less than Δ³/24 between them for Δ ≤ 90° (third order in the step: a 10°
+///   step costs 0.005°).
+///   The pedal marker is interpolated linearly per coordinate.
+/// - Longer runs, runs at the start or end of the table (nothing to interpolate
+///   from), and runs across which the rigid body turned so far that M is nearly
+///   singular (det M < 0.25, a turn of more than 120°) stay NaN and
+///   are reported with their first frame, length and times.
+///
+/// The error of linear interpolation over a run bridging h seconds is at most
+/// h²/8·max|θ̈|; the knee swings ≈ 75° at 1.5 Hz during pedalling (|θ̈| ≈ 58 rad/s²),
+/// so 10 occluded frames at 100 Hz (the default; h = 0.11 s) can cost up to ≈ 5°:
+/// longer runs are left to the user (a large maxGapFrames reproduces the paper,
+/// which fills every run).
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/LU>
+
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/types.hpp"
+#include "imujoint/io/reference_csv.hpp"
+
+namespace imujoint::io {
+
+/// Which occluded frames fillReferenceGaps() fills.
+struct ReferenceGapParams {
+  /// [frames] longest run of consecutive occluded frames that is filled. Default 10
+  /// (0.1 s at 100 Hz; see the file comment for the error this allows).
+  int maxGapFrames = 10;
+};
+
+/// A run of occluded frames left NaN.
+struct ReferenceGap {
+  std::string channel;        ///< "thigh", "shank" or "pedal"
+  std::size_t firstFrame = 0; ///< index of the first occluded frame
+  std::size_t frames = 0;     ///< number of occluded frames
+  double startTime = 0.0;     ///< [s] optical time of the first occluded frame
+  double endTime = 0.0;       ///< [s] optical time of the last occluded frame
+};
+
+/// The table with short gaps filled, and what was left.
+struct FilledReference {
+  ReferenceTable table;
+  std::vector<ReferenceGap> gaps;  ///< runs left NaN, channel by channel, in time order
+  std::size_t filledFrames = 0;    ///< frames filled, summed over the three channels
+};
+
+/// The rotation nearest to m in the Frobenius norm: the orthogonal polar factor,
+/// by Newton's iteration X ← (X + X⁻ᵀ)/2 (quadratic convergence; a handful of steps
+/// for the near-rotations interpolation produces). False when det(m) < minDet: for
+/// M = (1 − w)·R_a + w·R_b about a fixed axis det(M) = |1 − w + w·e^{iΔ}|², whose
+/// smallest value cos²(Δ/2) falls below the default 0.25 once Δ exceeds 120°.
+inline bool nearestRotation(const Mat3<double>& m, Mat3<double>& r, double minDet = 0.25) {
+  if (!(m.determinant() >= minDet)) return false;
+  Mat3<double> x = m;
+  for (int i = 0; i < 50; ++i) {
+    const Mat3<double> next = 0.5 * (x + Mat3<double>(x.inverse().transpose()));
+    const double change = (next - x).norm();
+    x = next;
+    if (change < 1e-15) break;
+  }
+  r = x;
+  return true;
+}
+
+/// Fills occluded runs of up to p.maxGapFrames frames (see the file comment) and
+/// reports the rest. Throws imujoint::Error, before changing anything, for
+/// mismatched sizes, times that are not finite and increasing, infinite entries or
+/// a negative maxGapFrames.
+inline FilledReference fillReferenceGaps(const ReferenceTable& t, const ReferenceGapParams& p = {}) {
+  const std::size_t n = t.time.size();
+  IMUJOINT_CHECK(p.maxGapFrames >= 0, "ReferenceGapParams.maxGapFrames = ", p.maxGapFrames, ": expected >= 0");
+  IMUJOINT_CHECK(t.thigh.size() == n && t.shank.size() == n && static_cast<std::size_t>(t.pedal.rows()) == n,
+                 "reference: ", n, " times but ", t.thigh.size(), " thigh, ", t.shank.size(), " shank and ",
+                 t.pedal.rows(), " pedal rows; expected one of each per frame");
+  for (std::size_t k = 0; k < n; ++k) {
+    IMUJOINT_CHECK(std::isfinite(t.time[k]) && (k == 0 || t.time[k] > t.time[k - 1]), "reference: time ", t.time[k],
+                   " at frame ", k, "; expected finite, strictly increasing times");
+    const auto row = static_cast<Eigen::Index>(k);
+    IMUJOINT_CHECK(!t.thigh[k].array().isInf().any() && !t.shank[k].array().isInf().any() &&
+                       !t.pedal.row(row).array().isInf().any(),
+                   "reference: infinite entry at frame ", k, " (time ", t.time[k],
+                   " s); expected finite numbers or NaN (occluded)");
+  }
+  FilledReference out;
+  out.table = t;
+  const auto maxRun = static_cast<std::size_t>(p.maxGapFrames);
+
+  // One channel: `missing(k)` says frame k is occluded, `fill(k, a, b, w)` fills it
+  // from valid frames a and b (false when it cannot).
+  auto channel = [&](const char* name, auto missing, auto fill) {
+    std::size_t k = 0;
+    while (k < n) {
+      if (!missing(k)) {
+        ++k;
+        continue;
+      }
+      std::size_t end = k;
+      while (end < n && missing(end)) ++end;  // [k, end) occluded
+      bool filled = false;
+      if (k > 0 && end < n && end - k <= maxRun) {
+        const std::size_t a = k - 1, b = end;
+        filled = true;
+        for (std::size_t i = k; i < end && filled; ++i)
+          filled = fill(i, a, b, (t.time[i] - t.time[a]) / (t.time[b] - t.time[a]));
+        if (filled) out.filledFrames += end - k;
+      }
+      if (!filled) {
+        for (std::size_t i = k; i < end; ++i) fill(i, 0, 0, std::numeric_limits<double>::quiet_NaN());
+        out.gaps.push_back({name, k, end - k, t.time[k], t.time[end - 1]});
+      }
+      k = end;
+    }
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (std::vector<Mat3<double>> ReferenceTable::*body : {&ReferenceTable::thigh, &ReferenceTable::shank}) {
+    const std::vector<Mat3<double>>& in = t.*body;
+    std::vector<Mat3<double>>& dst = out.table.*body;
+    channel(
+        body == &ReferenceTable::thigh ? "thigh" : "shank",
+        [&](std::size_t k) { return in[k].array().isNaN().any(); },
+        [&](std::size_t k, std::size_t a, std::size_t b, double w) {
+          if (std::isnan(w)) {
+            dst[k].setConstant(nan);
+            return true;
+          }
+          return nearestRotation(Mat3<double>((1.0 - w) * in[a] + w * in[b]), dst[k]);
+        });
+  }
+  channel(
+      "pedal", [&](std::size_t k) { return t.pedal.row(static_cast<Eigen::Index>(k)).array().isNaN().any(); },
+      [&](std::size_t k, std::size_t a, std::size_t b, double w) {
+        const auto row = static_cast<Eigen::Index>(k);
+        if (std::isnan(w)) {
+          out.table.pedal.row(row).setConstant(nan);
+        } else {
+          out.table.pedal.row(row) = (1.0 - w) * t.pedal.row(static_cast<Eigen::Index>(a)) +
+                                     w * t.pedal.row(static_cast<Eigen::Index>(b));
+        }
+        return true;
+      });
+  return out;
+}
+
+}  // namespace imujoint::io
