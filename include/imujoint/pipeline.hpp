@@ -4,3 +4,4 @@
 /// of imujoint.hpp: the pipeline sits above the parts).
 #include "imujoint/pipeline/knee_methods.hpp"
 #include "imujoint/pipeline/streaming_knee_angle.hpp"
+#include "imujoint/pipeline/reference_comparison.hpp"

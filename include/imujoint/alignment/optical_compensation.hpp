@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "imujoint/alignment/misalignment_criterion.hpp"
 #include "imujoint/core/types.hpp"
 
 namespace imujoint {

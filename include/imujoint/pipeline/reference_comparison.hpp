@@ -1,0 +1,172 @@
+#pragma once
+/// \file
+/// The reference side of the paper's method (docs/pipeline.md §5–7): the IMU
+/// knee angles of pipeline/knee_methods.hpp against an optical reference —
+/// misalignment removed from the optical rotations (right-multiplied by
+/// default, eq. 15 as an option), the reference knee angle (eqs. 8–10), a coarse
+/// time shift by cross-correlation, the LCSS fine alignment (ε = 6°, δ = 6,
+/// windows of 5,000), cycles on the reference and the statistics of the
+/// paper's Tables 1–2. Without a reference, cycles come from the robust IMU
+/// angle (cyclistCycles). Composition only.
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "imujoint/alignment/cross_correlation.hpp"
+#include "imujoint/alignment/lcss_aligner.hpp"
+#include "imujoint/alignment/optical_compensation.hpp"
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/types.hpp"
+#include "imujoint/cycles/cycle_segmenter.hpp"
+#include "imujoint/io/reference_csv.hpp"
+#include "imujoint/joint/crank_angle.hpp"
+#include "imujoint/joint/reference_angle.hpp"
+#include "imujoint/pipeline/knee_methods.hpp"
+
+namespace imujoint {
+
+/// Parameters of the comparison. Angles in degrees here: the pipeline reports
+/// knee angles in degrees, as the paper does.
+struct ReferenceComparisonParams {
+  /// How the misalignment is removed from the optical rotations. Default RightMultiply (R_ref·R_missᵀ);
+  /// PaperEq15 reproduces the paper.
+  Compensation compensation = Compensation::RightMultiply;
+  /// [samples] the coarse shift correlates this many samples from the IMU angle's start. Default 10,000 (paper).
+  Eigen::Index coarseSamples = 10000;
+  /// LCSS: ε [deg] (default 6), δ [samples] (default 6), window [samples] (default 5,000; 0 = whole signal).
+  double lcssEpsilonDeg = 6.0;
+  Eigen::Index lcssDelta = 6;
+  Eigen::Index lcssWindow = 5000;
+  /// Cycle statistics, in degrees: prominences 8°/10°/9°, fs, last 3 cycles out, last 10 (paper §7).
+  CycleSegmenter<double>::Params cycles = degreeCycles();
+
+  static CycleSegmenter<double>::Params degreeCycles() {
+    CycleSegmenter<double>::Params c;
+    c.cycleProminence = 8.0;
+    c.maximumProminence = 10.0;
+    c.minimumProminence = 9.0;
+    return c;
+  }
+  void validate() const {
+    IMUJOINT_CHECK(coarseSamples >= 100, "ReferenceComparisonParams.coarseSamples = ", coarseSamples,
+                   ", expected >= 100");
+  }
+};
+
+/// The three IMU methods, column by column, in the order of KneeMethodAngles.
+enum KneeMethod : int { kDetrend = 0, kImufilter = 1, kRobust = 2 };
+
+/// What the comparison found; every series is on the matched samples (one row per LCSS pair).
+struct ReferenceComparison {
+  Eigen::Index timeShiftSamples = 0;  ///< reference frame j pairs with IMU sample first + k when j = k + shift
+  double lcssKeptFraction = 0.0;      ///< matched pairs / samples the coarse shift left in common
+  std::vector<Eigen::Index> imuIndex;        ///< IMU grid index of each matched row
+  std::vector<Eigen::Index> referenceIndex;  ///< reference frame of each matched row
+  Eigen::MatrixXd methodsDeg;  ///< N×3 knee angle: detrend, imufilter, robust
+  Series<double> referenceDeg;  ///< N, the reference knee angle (misalignment removed)
+  Series<double> crankDeg;      ///< N, the figures' crank angle 360° − wrap360(ψ); NaN where the marker is occluded
+  CycleSegmenter<double> cycles{ReferenceComparisonParams::degreeCycles()};  ///< cycles on the reference
+  Eigen::MatrixXd cycleRmseDeg;  ///< used cycles × 3: per-cycle RMSE of each method
+  std::vector<RmseSummary<double>> rmse;  ///< per method: whole trial and last 10 cycles, mean ± 2·SD
+};
+
+namespace detail {
+
+/// A copy with every NaN replaced by `value` (cross-correlation and LCSS accept only finite input).
+inline Series<double> withNanAs(const Series<double>& x, double value) {
+  Series<double> y = x;
+  for (Eigen::Index i = 0; i < y.size(); ++i)
+    if (!std::isfinite(y(i))) y(i) = value;
+  return y;
+}
+
+}  // namespace detail
+
+/// The reference knee angle [deg] per optical frame from a (gap-filled) table and
+/// the two misalignments (R_miss, R_rb = R_imu·R_miss); NaN where a body is occluded.
+inline Series<double> referenceKneeDeg(const io::ReferenceTable& ref, const Mat3<double>& thighMiss,
+                                       const Mat3<double>& shankMiss,
+                                       Compensation how = Compensation::RightMultiply) {
+  const auto thigh = compensateOpticalSeries(ref.thigh, thighMiss, how);
+  const auto shank = compensateOpticalSeries(ref.shank, shankMiss, how);
+  Series<double> out(static_cast<Eigen::Index>(thigh.size()));
+  for (std::size_t k = 0; k < thigh.size(); ++k)
+    out(static_cast<Eigen::Index>(k)) = thigh[k].allFinite() && shank[k].allFinite()
+                                            ? referenceKneeAngle(thigh[k], shank[k]) * kDegPerRad
+                                            : std::numeric_limits<double>::quiet_NaN();
+  return out;
+}
+
+/// The IMU methods against a reference on its own clock (docs/pipeline.md §6–7).
+inline ReferenceComparison compareWithReference(const KneeMethodAngles& imu, const io::ReferenceTable& ref,
+                                                const Mat3<double>& thighMiss, const Mat3<double>& shankMiss,
+                                                const ReferenceComparisonParams& p = {}) {
+  p.validate();
+  ReferenceComparison out;
+  out.cycles = CycleSegmenter<double>(p.cycles);
+  const Series<double> refDeg = referenceKneeDeg(ref, thighMiss, shankMiss, p.compensation);
+  const Eigen::Index first = imu.windows.ns.end(), n = imu.robustDeg.size() - first;
+  IMUJOINT_CHECK(n >= 100 && refDeg.size() >= 100, "compareWithReference: ", n, " IMU samples and ", refDeg.size(),
+                 " reference frames after the start; expected at least 100 of each");
+  const Series<double> x = imu.robustDeg.tail(n);
+  // Coarse shift (§6): cross-correlation over the first coarseSamples of the IMU angle; an occluded
+  // reference frame counts as the mean (it adds nothing once means are removed).
+  const Eigen::Index nx = std::min(n, p.coarseSamples);
+  const Eigen::Index ny = std::min<Eigen::Index>(refDeg.size(), nx + p.coarseSamples);
+  const Series<double> yHead = refDeg.head(ny);
+  const Eigen::Index finite = yHead.array().isFinite().count();
+  IMUJOINT_CHECK(finite >= 100, "compareWithReference: ", finite, " finite reference frames in the first ", ny,
+                 "; expected at least 100 (is the reference occluded throughout?)");
+  const double yMean = detail::withNanAs(yHead, 0.0).sum() / double(finite);
+  const Eigen::Index lag = crossCorrelationLag(x.head(nx), detail::withNanAs(yHead, yMean), ny - 1);
+  out.timeShiftSamples = lag;
+  // Samples in common after the shift: IMU k pairs with reference k + lag.
+  const Eigen::Index k0 = std::max<Eigen::Index>(0, -lag);
+  const Eigen::Index k1 = std::min<Eigen::Index>(n, refDeg.size() - lag);
+  IMUJOINT_CHECK(k1 - k0 >= 100, "compareWithReference: after the time shift of ", lag, " samples only ",
+                 std::max<Eigen::Index>(0, k1 - k0), " samples are in common; expected at least 100");
+  const Eigen::Index m = k1 - k0;
+  // Fine alignment (§6): LCSS of the robust angle against the reference; an occluded frame never matches.
+  LcssAligner<double>::Params lp;
+  lp.epsilon = p.lcssEpsilonDeg;
+  lp.delta = p.lcssDelta;
+  lp.window = p.lcssWindow;
+  const LcssMatch match =
+      LcssAligner<double>(lp).match(x.segment(k0, m), detail::withNanAs(refDeg.segment(k0 + lag, m), 1e30));
+  IMUJOINT_CHECK(match.pairs.size() >= 2, "compareWithReference: LCSS matched ", match.pairs.size(),
+                 " samples; expected the IMU and the reference knee angles to agree within ", p.lcssEpsilonDeg,
+                 " deg somewhere (wrong misalignment, wrong files?)");
+  out.lcssKeptFraction = double(match.pairs.size()) / double(m);
+  const auto rows = static_cast<Eigen::Index>(match.pairs.size());
+  out.methodsDeg.resize(rows, 3);
+  out.referenceDeg.resize(rows);
+  const Series<double> crank = crankAngle(ref.pedal);
+  out.crankDeg.resize(rows);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const Eigen::Index i = first + k0 + match.pairs[static_cast<std::size_t>(r)].first;
+    const Eigen::Index j = k0 + lag + match.pairs[static_cast<std::size_t>(r)].second;
+    out.imuIndex.push_back(i);
+    out.referenceIndex.push_back(j);
+    out.methodsDeg.row(r) << imu.detrendDeg(i), imu.imufilterDeg(i), imu.robustDeg(i);
+    out.referenceDeg(r) = refDeg(j);
+    out.crankDeg(r) = std::isfinite(crank(j)) ? figureCrankAngleDeg(crank(j)) : crank(j);
+  }
+  // Cycles and statistics (§7) on the reference.
+  out.cycles.segment(out.referenceDeg);
+  out.cycleRmseDeg = out.cycles.rmse(out.methodsDeg);
+  out.rmse = out.cycles.rmseSummary(out.methodsDeg);
+  return out;
+}
+
+/// Without a reference (a cyclist at home): cycles, cadence and knee extremes from
+/// the robust IMU angle [deg] after the start.
+inline CycleSegmenter<double> cyclistCycles(const KneeMethodAngles& imu, const ReferenceComparisonParams& p = {}) {
+  CycleSegmenter<double> seg(p.cycles);
+  const Eigen::Index first = imu.windows.ns.end();
+  seg.segment(imu.robustDeg.tail(imu.robustDeg.size() - first));
+  return seg;
+}
+
+}  // namespace imujoint

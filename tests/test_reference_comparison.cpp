@@ -1,0 +1,126 @@
+// The reference side of the pipeline (pipeline/reference_comparison.hpp) on
+// simulated sessions written to disk and read back as a user's would be: the
+// IMU grid from the MetaBase files, the optical reference on its own drifting
+// clock with occlusions. Truth: the simulator's clocks, cycles and misalignment.
+#include <imujoint/io.hpp>
+#include <imujoint/pipeline.hpp>
+#include <imujoint/sim.hpp>
+
+#include <cmath>
+#include <filesystem>
+
+#include "support.hpp"
+
+using namespace imujoint;
+
+namespace {
+
+struct Loaded {
+  sim::Session session;
+  io::SyncedRecording grid;
+  io::ReferenceTable reference;
+};
+
+Loaded load(double minutes, std::uint64_t seed) {
+  sim::SessionParams p;
+  p.protocol.pedallingMinutes = minutes;
+  p.protocol.alignment = false;
+  Loaded l{sim::simulate(p, seed), {}, {}};
+  const auto dir = std::filesystem::temp_directory_path() / ("imujoint_refcmp_" + std::to_string(seed));
+  std::filesystem::remove_all(dir);
+  sim::writeSession(l.session, dir.string());
+  l.grid = io::readSynchronisedSession(dir);
+  l.reference = io::fillReferenceGaps(io::readReferenceCsv(dir / "reference.csv")).table;
+  std::filesystem::remove_all(dir);
+  return l;
+}
+
+TwoImuRecording recordingOf(const io::SyncedRecording& g) {
+  TwoImuRecording r;
+  r.rateHz = g.rateHz;
+  r.thighAcc = g.thighAcc;
+  r.thighGyro = g.thighGyro;
+  r.shankAcc = g.shankAcc;
+  r.shankGyro = g.shankGyro;
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("simulated 5-minute session: the drifting optical clock is aligned, every cycle is found") {
+  const Loaded l = load(5.0, 21);
+  const sim::SessionTruth& t = l.session.truth;
+  const KneeMethodAngles imu = kneeMethodAngles(recordingOf(l.grid));
+  const ReferenceComparison c =
+      compareWithReference(imu, l.reference, t.thigh.misalignment, t.shank.misalignment);
+  // Each matched pair: the IMU grid sample and the optical frame must be the same true instant, up to the
+  // LCSS band (|i - j| < delta = 6 samples at 100 Hz) -- the clock drift (56 ppm) is inside that over 5 min.
+  const double rate = 1.0 + t.opticalDriftPpm * 1e-6;
+  double worst = 0;
+  for (std::size_t r = 0; r < c.imuIndex.size(); ++r) {
+    const double tImu = (l.grid.epochMs[static_cast<std::size_t>(c.imuIndex[r])] -
+                         double(l.session.trial.startEpochMs)) / 1000.0;
+    const double tRef = t.opticalStart + l.reference.time[static_cast<std::size_t>(c.referenceIndex[r])] / rate;
+    worst = std::max(worst, std::abs(tImu - tRef));
+  }
+  MESSAGE("time shift ", c.timeShiftSamples, " samples, LCSS kept ", c.lcssKeptFraction, ", worst |dt| ", worst, " s");
+  CHECK(worst < 6.0 / 100.0);
+  CHECK(c.lcssKeptFraction > 0.5);
+  // Every true cycle start inside the matched span is found (one cycle per revolution).
+  const double tFirst = (l.grid.epochMs[static_cast<std::size_t>(c.imuIndex.front())] -
+                         double(l.session.trial.startEpochMs)) / 1000.0;
+  const double tLast = (l.grid.epochMs[static_cast<std::size_t>(c.imuIndex.back())] -
+                        double(l.session.trial.startEpochMs)) / 1000.0;
+  int trueCycles = -1;
+  for (double s : t.cycleStarts) trueCycles += (s >= tFirst && s <= tLast) ? 1 : 0;
+  CHECK(static_cast<int>(c.cycles.cycles().size()) == trueCycles);
+  // Cadence: the mean over cycles against the simulator's mean cadence (the variation is slow and
+  // averages out over 5 min; 0.5 rpm is the issue's bound).
+  CHECK(std::abs(c.cycles.cadence().mean - t.cadenceMeanRpm) <= 0.5);
+  MESSAGE("per-cycle RMSE vs reference: detrend ", c.rmse[kDetrend].wholeTrial.mean, ", imufilter ",
+          c.rmse[kImufilter].wholeTrial.mean, ", robust ", c.rmse[kRobust].wholeTrial.mean, " deg");
+  CHECK(c.rmse[kImufilter].wholeTrial.mean <= 3.0);
+  WARN(c.rmse[kRobust].wholeTrial.mean <= 1.5);  // issue 10's target; see test_knee_methods.cpp
+}
+
+TEST_CASE("the paper's eq. 15 leaves the misalignment in the reference; the right multiplication removes it") {
+  const Loaded l = load(1.0, 22);
+  const sim::SessionTruth& t = l.session.truth;
+  const KneeMethodAngles imu = kneeMethodAngles(recordingOf(l.grid));
+  ReferenceComparisonParams paper;
+  paper.compensation = Compensation::PaperEq15;
+  const Series<double> right = referenceKneeDeg(l.reference, t.thigh.misalignment, t.shank.misalignment);
+  const Series<double> eq15 =
+      referenceKneeDeg(l.reference, t.thigh.misalignment, t.shank.misalignment, Compensation::PaperEq15);
+  const Series<double> none = referenceKneeDeg(l.reference, Mat3<double>::Identity(), Mat3<double>::Identity());
+  // Truth on the optical frames: the IMU-frame knee angle at each frame's true time.
+  const sim::TruthModel truth(l.session);
+  const double rate = 1.0 + t.opticalDriftPpm * 1e-6;
+  double eRight = 0, eEq15 = 0, eNone = 0;
+  int n = 0;
+  for (Eigen::Index k = 0; k < right.size(); ++k) {
+    if (!std::isfinite(right(k))) continue;
+    const double tk = t.opticalStart + l.reference.time[static_cast<std::size_t>(k)] / rate;
+    const double k0 = truth.kneeImuDeg(tk);
+    eRight += std::abs(right(k) - k0);
+    eEq15 += std::abs(eq15(k) - k0);
+    eNone += std::abs(none(k) - k0);
+    ++n;
+  }
+  eRight /= n; eEq15 /= n; eNone /= n;
+  MESSAGE("mean |reference - truth|: right-multiplied ", eRight, ", eq. 15 ", eEq15, ", uncorrected ", eNone, " deg");
+  // The optical noise (0.1 deg per axis per body) bounds the right-multiplied error; eq. 15 keeps most of it.
+  CHECK(eRight < 0.3);
+  CHECK(eEq15 > 0.5 * eNone);
+}
+
+TEST_CASE("without a reference: cycles and cadence from the robust IMU angle") {
+  const Loaded l = load(2.0, 23);
+  const KneeMethodAngles imu = kneeMethodAngles(recordingOf(l.grid));
+  const CycleSegmenter<double> seg = cyclistCycles(imu);
+  const sim::SessionTruth& t = l.session.truth;
+  CHECK(std::abs(seg.cadence().mean - t.cadenceMeanRpm) <= 0.5);
+  // Knee extremes of the model (law of cosines of the geometry) against the robust angle's.
+  CHECK(std::abs(seg.kneeMaximum().mean - t.kneeMaxDeg) <= 3.0);
+  CHECK(std::abs(seg.kneeMinimum().mean - t.kneeMinDeg) <= 3.0);
+}
