@@ -124,3 +124,45 @@ TEST_CASE("without a reference: cycles and cadence from the robust IMU angle") {
   CHECK(std::abs(seg.kneeMaximum().mean - t.kneeMaxDeg) <= 3.0);
   CHECK(std::abs(seg.kneeMinimum().mean - t.kneeMinDeg) <= 3.0);
 }
+
+namespace {
+
+double misalignmentErrorDeg(const sim::SessionParams& p, std::uint64_t seed, bool bruteForce = false) {
+  const sim::Session s = sim::simulate(p, seed);
+  const auto dir = std::filesystem::temp_directory_path() / ("imujoint_align_" + std::to_string(seed));
+  std::filesystem::remove_all(dir);
+  sim::writeSession(s, dir.string());
+  const io::SyncedRecording imu = io::readSynchronisedSession(dir / "alignment");
+  const io::ReferenceTable ref = io::fillReferenceGaps(io::readReferenceCsv(dir / "alignment" / "reference.csv")).table;
+  std::filesystem::remove_all(dir);
+  AlignmentRecordingParams ap;
+  ap.bruteForce = bruteForce;
+  const AlignmentEstimate e = estimateMisalignment(imu, ref, ap);
+  const double thigh = rotationAngle(Mat3<double>(e.thigh.rotation.transpose() * s.truth.thigh.misalignment));
+  const double shank = rotationAngle(Mat3<double>(e.shank.rotation.transpose() * s.truth.shank.misalignment));
+  return std::max(thigh, shank) * kDegPerRad;
+}
+
+}  // namespace
+
+TEST_CASE("alignment recording: the simulated misalignment is recovered from the files") {
+  sim::SessionParams p;
+  p.protocol.pedallingMinutes = 0.2;
+  p.optical.enabled = true;
+  // Default sensors: a gyro scale error s turns a held rotation of angle phi by up to s*phi, so the
+  // recovered rotation can be off by about the largest scale error times the largest turn.
+  const double bound = p.thigh.gyro.scaleErrorMax * p.protocol.alignmentTurnMaxDeg;
+  for (std::uint64_t seed : {31u, 32u}) {
+    const double e = misalignmentErrorDeg(p, seed);
+    MESSAGE("seed ", seed, ": misalignment error ", e, " deg (bound ", bound, ")");
+    CHECK(e <= bound);
+  }
+  // With the gyro's scale error and bias walk removed, what is left is noise, quantisation and the
+  // optical noise averaged over each hold: the 0.05 deg.
+  p.thigh.gyro.scaleErrorMax = p.shank.gyro.scaleErrorMax = 0.0;
+  p.thigh.gyro.biasRandomWalk = p.shank.gyro.biasRandomWalk = 0.0;
+  const double ideal = misalignmentErrorDeg(p, 33);
+  MESSAGE("without scale error and bias walk: ", ideal, " deg");
+  CHECK(ideal <= 0.05);
+  CHECK(misalignmentErrorDeg(p, 33, true) <= 0.05 + 0.05);  // the grid adds at most its 0.05 deg step
+}

@@ -5,3 +5,4 @@
 #include "imujoint/pipeline/knee_methods.hpp"
 #include "imujoint/pipeline/streaming_knee_angle.hpp"
 #include "imujoint/pipeline/reference_comparison.hpp"
+#include "imujoint/pipeline/alignment_recording.hpp"
