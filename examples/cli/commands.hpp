@@ -7,5 +7,7 @@ namespace imujoint::cli {
 
 void addSimulateCommand(CLI::App& app);  // command_simulate.cpp (simulate, demo)
 void addOrientCommand(CLI::App& app);    // command_orient.cpp
+void addKneeCommand(CLI::App& app);      // command_knee.cpp
+void addAlignCommand(CLI::App& app);     // command_align.cpp
 
 }  // namespace imujoint::cli

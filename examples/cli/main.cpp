@@ -9,6 +9,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   imujoint::cli::addSimulateCommand(app);
   imujoint::cli::addOrientCommand(app);
+  imujoint::cli::addKneeCommand(app);
+  imujoint::cli::addAlignCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

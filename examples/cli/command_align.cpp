@@ -1,0 +1,72 @@
+// imujoint align --session DIR | --thigh-acc F --thigh-gyro F --shank-acc F --shank-gyro F --reference F
+//                [--brute-force] --out misalignment.json [--quiet]
+// The misalignment R_miss of both rigid bodies from an alignment recording (docs/file-formats.md).
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <imujoint/io.hpp>
+#include <imujoint/pipeline.hpp>
+
+#include "commands.hpp"
+#include "knee_report.hpp"
+
+namespace imujoint::cli {
+namespace {
+
+struct AlignOptions {
+  std::string session, thighAcc, thighGyro, shankAcc, shankGyro, reference, out;
+  bool bruteForce = false, quiet = false;
+};
+
+}  // namespace
+
+void addAlignCommand(CLI::App& app) {
+  auto o = std::make_shared<AlignOptions>();
+  CLI::App* cmd = app.add_subcommand("align", "misalignment of the optical rigid bodies from an alignment recording");
+  auto* session = cmd->add_option("--session", o->session, "session directory (uses its alignment/ folder) or an alignment folder");
+  auto* files = cmd->add_option("--thigh-acc", o->thighAcc, "MetaBase accelerometer file of the thigh IMU");
+  cmd->add_option("--thigh-gyro", o->thighGyro, "MetaBase gyroscope file of the thigh IMU");
+  cmd->add_option("--shank-acc", o->shankAcc, "MetaBase accelerometer file of the shank IMU");
+  cmd->add_option("--shank-gyro", o->shankGyro, "MetaBase gyroscope file of the shank IMU");
+  cmd->add_option("--reference", o->reference, "reference.csv of the alignment recording");
+  cmd->add_flag("--brute-force", o->bruteForce, "the paper's grid search (0-5 deg) instead of the closed form");
+  cmd->add_option("--out", o->out, "misalignment.json")->required();
+  cmd->add_flag("--quiet", o->quiet, "no progress on the terminal");
+  session->excludes(files);
+  cmd->callback([o]() {
+    std::filesystem::path dir;
+    io::SyncedRecording imu;
+    std::filesystem::path reference;
+    if (!o->session.empty()) {
+      dir = o->session;
+      if (std::filesystem::exists(dir / "alignment" / "reference.csv")) dir /= "alignment";
+      imu = io::readSynchronisedSession(dir);
+      reference = dir / "reference.csv";
+    } else {
+      if (o->thighAcc.empty() || o->thighGyro.empty() || o->shankAcc.empty() || o->shankGyro.empty() || o->reference.empty())
+        throw CLI::ValidationError("align", "give --session DIR, or the five files (--thigh-acc --thigh-gyro --shank-acc --shank-gyro --reference)");
+      imu = io::synchroniseDevices(io::readMetabaseCsv(o->thighAcc), io::readMetabaseCsv(o->thighGyro),
+                                   io::readMetabaseCsv(o->shankAcc), io::readMetabaseCsv(o->shankGyro));
+      reference = o->reference;
+    }
+    AlignmentRecordingParams p;
+    p.bruteForce = o->bruteForce;
+    if (o->bruteForce && !o->quiet)
+      p.search.progress = [](double f) {
+        std::fprintf(stderr, "\ralign: grid search %3.0f %%", 100.0 * f);
+        if (f >= 1.0) std::fprintf(stderr, "\n");
+        return true;
+      };
+    const AlignmentEstimate e = estimateMisalignment(imu, io::fillReferenceGaps(io::readReferenceCsv(reference)).table, p);
+    const char* method = o->bruteForce ? "brute-force" : "closed-form";
+    const nlohmann::json j{{"thigh", misalignmentJson(e.thigh, method)}, {"shank", misalignmentJson(e.shank, method)}};
+    io::csvtext::writeFileAtomically(o->out, j.dump(2) + "\n");
+    if (!o->quiet)
+      std::printf("misalignment: thigh %.3f deg, shank %.3f deg (%s; optical clock offset %.3f s) -> %s\n",
+                  e.thigh.angleDeg, e.shank.angleDeg, method, e.opticalOffsetSeconds, o->out.c_str());
+  });
+}
+
+}  // namespace imujoint::cli

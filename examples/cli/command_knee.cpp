@@ -1,0 +1,112 @@
+// imujoint knee --session DIR [DIR...] | --thigh-acc F --thigh-gyro F --shank-acc F --shank-gyro F
+//               [--reference F] [--misalignment F] --out DIR [--quiet]
+// The paper's whole method on recorded sessions (docs/file-formats.md for the outputs); several
+// sessions run in parallel on all cores, one output folder each (DIR/<session name>).
+#include <atomic>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "commands.hpp"
+#include "knee_report.hpp"
+
+namespace imujoint::cli {
+namespace {
+
+struct KneeOptions {
+  std::vector<std::string> sessions;
+  std::string thighAcc, thighGyro, shankAcc, shankGyro, reference, misalignment, out;
+  bool quiet = false;
+};
+
+void printSummary(const KneeResult& r, const std::string& name) {
+  std::printf("%s: %ld samples, %zu cycles, cadence %.1f ± %.1f rpm, knee %.1f–%.1f deg\n", name.c_str(),
+              long(r.reference ? r.reference->imuIndex.size() : std::size_t(r.angles.robustDeg.size() - r.angles.windows.ns.end())),
+              r.cycles.cycles().size(), r.cycles.cadence().mean, r.cycles.cadence().twoSd, r.cycles.kneeMinimum().mean,
+              r.cycles.kneeMaximum().mean);
+  if (r.reference) {
+    const char* names[3] = {"offset + detrend", "Kalman (imufilter)", "robust"};
+    std::printf("  %-20s %-22s %s\n", "method", "RMSE whole trial", "RMSE last 10 cycles");
+    for (int m = 0; m < 3; ++m) {
+      const auto& s = r.reference->rmse[static_cast<std::size_t>(m)];
+      std::printf("  %-20s %6.2f ± %5.2f deg       %6.2f ± %5.2f deg\n", names[m], s.wholeTrial.mean,
+                  s.wholeTrial.twoSd, s.lastCycles.mean, s.lastCycles.twoSd);
+    }
+  }
+}
+
+}  // namespace
+
+void runKneeSessions(const std::vector<std::pair<KneeInputs, std::filesystem::path>>& jobs, bool quiet) {
+  std::vector<KneeResult> results(jobs.size());
+  std::vector<std::string> errors(jobs.size());
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t k; (k = next.fetch_add(1)) < jobs.size();) {
+      try {
+        results[k] = runKnee(jobs[k].first);
+      } catch (const std::exception& e) {
+        errors[k] = e.what();
+      }
+    }
+  };
+  const unsigned threads = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(),
+                                                           static_cast<unsigned>(jobs.size())));
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  // Nothing is written unless every session computed.
+  for (const std::string& e : errors)
+    if (!e.empty()) throw std::runtime_error(e);
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    writeKneeOutputs(results[k], jobs[k].second);
+    drawPlots(jobs[k].second, quiet);
+    if (!quiet) {
+      printSummary(results[k], jobs[k].second.string());
+      for (const std::string& n : results[k].notes) std::cerr << "  note: " << n << '\n';
+    }
+  }
+}
+
+void addKneeCommand(CLI::App& app) {
+  auto o = std::make_shared<KneeOptions>();
+  CLI::App* cmd = app.add_subcommand("knee", "knee angle by the paper's methods and ours, with cycle statistics");
+  auto* session = cmd->add_option("--session", o->sessions, "session directories (thigh_acc.csv … [reference.csv] [alignment/])");
+  auto* files = cmd->add_option("--thigh-acc", o->thighAcc, "MetaBase accelerometer file of the thigh IMU");
+  cmd->add_option("--thigh-gyro", o->thighGyro, "MetaBase gyroscope file of the thigh IMU");
+  cmd->add_option("--shank-acc", o->shankAcc, "MetaBase accelerometer file of the shank IMU");
+  cmd->add_option("--shank-gyro", o->shankGyro, "MetaBase gyroscope file of the shank IMU");
+  cmd->add_option("--reference", o->reference, "optical reference.csv (overrides the session's)");
+  cmd->add_option("--misalignment", o->misalignment, "misalignment.json of `imujoint align`");
+  cmd->add_option("--out", o->out, "output directory (one sub-directory per session when several)")->required();
+  cmd->add_flag("--quiet", o->quiet, "no progress or summary on the terminal");
+  session->excludes(files);
+  cmd->callback([o]() {
+    std::vector<std::pair<KneeInputs, std::filesystem::path>> jobs;
+    const std::filesystem::path out(o->out);
+    if (!o->sessions.empty()) {
+      for (const std::string& s : o->sessions) {
+        KneeInputs in = KneeInputs::fromSession(s);
+        if (!o->reference.empty()) in.reference = o->reference;
+        if (!o->misalignment.empty()) in.misalignment = o->misalignment;
+        const std::string name = std::filesystem::path(s).lexically_normal().filename().string();
+        jobs.emplace_back(in, o->sessions.size() == 1 ? out : out / (name.empty() ? "session" : name));
+      }
+    } else {
+      if (o->thighAcc.empty() || o->thighGyro.empty() || o->shankAcc.empty() || o->shankGyro.empty())
+        throw CLI::ValidationError("knee", "give --session DIR, or all four of --thigh-acc --thigh-gyro --shank-acc --shank-gyro");
+      KneeInputs in{o->thighAcc, o->thighGyro, o->shankAcc, o->shankGyro, {}, {}, {}};
+      if (!o->reference.empty()) in.reference = o->reference;
+      if (!o->misalignment.empty()) in.misalignment = o->misalignment;
+      jobs.emplace_back(in, out);
+    }
+    runKneeSessions(jobs, o->quiet);
+  });
+}
+
+}  // namespace imujoint::cli

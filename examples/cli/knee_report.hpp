@@ -1,0 +1,239 @@
+#pragma once
+// What `imujoint knee` and `imujoint demo` compute for one session and how it is
+// written (docs/file-formats.md): the pipeline call, summary.json, angles.csv,
+// cycles.csv and the gnuplot plots. Shared by both commands.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include <imujoint/io.hpp>
+#include <imujoint/pipeline.hpp>
+
+namespace imujoint::cli {
+
+/// The four MetaBase files of a trial, an optional reference and misalignment.
+struct KneeInputs {
+  std::filesystem::path thighAcc, thighGyro, shankAcc, shankGyro;
+  std::optional<std::filesystem::path> reference;     ///< reference.csv
+  std::optional<std::filesystem::path> alignmentDir;  ///< the five files of an alignment recording
+  std::optional<std::filesystem::path> misalignment;  ///< misalignment.json of `imujoint align`
+
+  static KneeInputs fromSession(const std::filesystem::path& dir) {
+    KneeInputs in{dir / "thigh_acc.csv", dir / "thigh_gyro.csv", dir / "shank_acc.csv", dir / "shank_gyro.csv",
+                  {}, {}, {}};
+    if (std::filesystem::exists(dir / "reference.csv")) in.reference = dir / "reference.csv";
+    if (std::filesystem::exists(dir / "alignment" / "reference.csv")) in.alignmentDir = dir / "alignment";
+    return in;
+  }
+};
+
+/// Both misalignments and where they came from.
+struct Misalignments {
+  Mat3<double> thigh = Mat3<double>::Identity(), shank = Mat3<double>::Identity();
+  std::string source = "none";
+};
+
+inline nlohmann::json misalignmentJson(const MisalignmentResult<double>& r, const char* method) {
+  nlohmann::json rot = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i) rot.push_back({r.rotation(i, 0), r.rotation(i, 1), r.rotation(i, 2)});
+  nlohmann::json j{{"rotation", rot}, {"angle_deg", r.angleDeg}, {"residual", r.residual}, {"method", method}};
+  if (!r.warning.empty()) j["warning"] = r.warning;
+  return j;
+}
+
+/// Reads misalignment.json (docs/file-formats.md); errors name the file and the field.
+inline Misalignments readMisalignment(const std::filesystem::path& path) {
+  const std::string text = io::csvtext::readFile(path);
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    imujoint::detail::fail(path.string(), ": not valid JSON (", e.what(), ")");
+  }
+  Misalignments m;
+  m.source = path.string();
+  for (const char* body : {"thigh", "shank"}) {
+    IMUJOINT_CHECK(j.is_object() && j.contains(body) && j[body].contains("rotation"), path.string(), ": no \"", body,
+                   "\": {\"rotation\": [[...], [...], [...]]}; expected the output of imujoint align");
+    const nlohmann::json& r = j[body]["rotation"];
+    IMUJOINT_CHECK(r.is_array() && r.size() == 3, path.string(), ": ", body, ".rotation: expected 3 rows");
+    Mat3<double>& out = std::string(body) == "thigh" ? m.thigh : m.shank;
+    for (std::size_t i = 0; i < 3; ++i) {
+      IMUJOINT_CHECK(r[i].is_array() && r[i].size() == 3, path.string(), ": ", body, ".rotation row ", i + 1,
+                     ": expected 3 numbers");
+      for (std::size_t k = 0; k < 3; ++k) {
+        IMUJOINT_CHECK(r[i][k].is_number(), path.string(), ": ", body, ".rotation[", i, "][", k, "]: expected a number");
+        out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = r[i][k].get<double>();
+      }
+    }
+    IMUJOINT_CHECK((out.transpose() * out - Mat3<double>::Identity()).norm() <= 1e-3 && out.determinant() > 0,
+                   path.string(), ": ", body, ".rotation is not a rotation matrix (RᵀR = I, det R = 1 within 1e-3)");
+  }
+  return m;
+}
+
+/// Everything `knee` reports for one session.
+struct KneeResult {
+  io::SyncedRecording grid;
+  KneeMethodAngles angles;
+  std::optional<ReferenceComparison> reference;
+  CycleSegmenter<double> cycles{ReferenceComparisonParams::degreeCycles()};  ///< on the reference, else the robust angle
+  Misalignments misalignment;
+  std::vector<std::string> notes;  ///< gaps and other things the user should know
+};
+
+inline KneeResult runKnee(const KneeInputs& in) {
+  KneeResult r;
+  r.grid = io::synchroniseDevices(io::readMetabaseCsv(in.thighAcc), io::readMetabaseCsv(in.thighGyro),
+                                  io::readMetabaseCsv(in.shankAcc), io::readMetabaseCsv(in.shankGyro));
+  for (const io::StreamGap& g : r.grid.gaps) r.notes.push_back(io::describeGap(g, r.grid.utcOffsetMinutes));
+  TwoImuRecording rec;
+  rec.rateHz = r.grid.rateHz;
+  rec.thighAcc = r.grid.thighAcc;
+  rec.thighGyro = r.grid.thighGyro;
+  rec.shankAcc = r.grid.shankAcc;
+  rec.shankGyro = r.grid.shankGyro;
+  r.angles = kneeMethodAngles(rec);
+  if (in.reference) {
+    if (in.misalignment) {
+      r.misalignment = readMisalignment(*in.misalignment);
+    } else if (in.alignmentDir) {
+      const AlignmentEstimate e =
+          estimateMisalignment(io::readSynchronisedSession(*in.alignmentDir),
+                               io::fillReferenceGaps(io::readReferenceCsv(*in.alignmentDir / "reference.csv")).table);
+      r.misalignment = {e.thigh.rotation, e.shank.rotation, in.alignmentDir->string() + " (closed form)"};
+    } else {
+      r.notes.push_back("no misalignment given (--misalignment or alignment/): the optical rotations are used as they are");
+    }
+    const io::FilledReference ref = io::fillReferenceGaps(io::readReferenceCsv(*in.reference));
+    for (const io::ReferenceGap& g : ref.gaps)
+      r.notes.push_back(in.reference->string() + ": " + g.channel + " occluded for " + std::to_string(g.frames) +
+                        " frames from t = " + std::to_string(g.startTime) + " s (left out)");
+    r.reference = compareWithReference(r.angles, ref.table, r.misalignment.thigh, r.misalignment.shank);
+    r.cycles = r.reference->cycles;
+  } else {
+    r.cycles = cyclistCycles(r.angles);
+  }
+  return r;
+}
+
+namespace detail {
+
+inline nlohmann::json stats(const CycleStats<double>& s) {
+  return {{"mean", std::isfinite(s.mean) ? nlohmann::json(s.mean) : nlohmann::json(nullptr)},
+          {"two_sd", std::isfinite(s.twoSd) ? nlohmann::json(s.twoSd) : nlohmann::json(nullptr)}};
+}
+
+inline void appendNumber(std::string& out, double v) {
+  if (std::isfinite(v)) io::csvtext::appendFixed(out, v, 4);
+  else out += "nan";
+}
+
+}  // namespace detail
+
+/// The rows of angles.csv: index into the grid, and the reference and crank columns (NaN without a reference).
+inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  IMUJOINT_CHECK(!ec && fs::is_directory(dir), dir.string(), ": cannot create the output directory");
+  const bool withRef = r.reference.has_value();
+  const Eigen::Index first = r.angles.windows.ns.end();
+  // angles.csv
+  std::string angles = "n,epoch_ms,time_s,knee_detrend_deg,knee_imufilter_deg,knee_robust_deg,knee_reference_deg,crank_deg\n";
+  std::vector<Eigen::Index> rows;
+  if (withRef) rows = r.reference->imuIndex;
+  else for (Eigen::Index i = first; i < r.angles.robustDeg.size(); ++i) rows.push_back(i);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const Eigen::Index i = rows[k];
+    io::csvtext::appendInt(angles, static_cast<std::int64_t>(k));
+    angles += ',';
+    io::csvtext::appendInt(angles, static_cast<std::int64_t>(std::llround(r.grid.epochMs[static_cast<std::size_t>(i)])));
+    angles += ',';
+    io::csvtext::appendFixed(angles, r.grid.time(i), 3);
+    for (double v : {r.angles.detrendDeg(i), r.angles.imufilterDeg(i), r.angles.robustDeg(i),
+                     withRef ? r.reference->referenceDeg(static_cast<Eigen::Index>(k)) : std::nan(""),
+                     withRef ? r.reference->crankDeg(static_cast<Eigen::Index>(k)) : std::nan("")}) {
+      angles += ',';
+      detail::appendNumber(angles, v);
+    }
+    angles += '\n';
+  }
+  // cycles.csv: one row per cycle; extremes of the cycle's reference (or robust) angle
+  Series<double> base(static_cast<Eigen::Index>(rows.size()));
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    base(static_cast<Eigen::Index>(k)) = withRef ? r.reference->referenceDeg(static_cast<Eigen::Index>(k))
+                                                 : r.angles.robustDeg(rows[k]);
+  const Series<double> cadence = r.cycles.cadenceRpm();
+  std::string cycles = "cycle,start,end,cadence_rpm,knee_max_deg,knee_min_deg,rmse_detrend_deg,rmse_imufilter_deg,rmse_robust_deg\n";
+  for (std::size_t c = 0; c < r.cycles.cycles().size(); ++c) {
+    const auto& cy = r.cycles.cycles()[c];
+    io::csvtext::appendInt(cycles, static_cast<std::int64_t>(c));
+    for (Eigen::Index v : {cy.begin, cy.end}) {
+      cycles += ',';
+      io::csvtext::appendInt(cycles, static_cast<std::int64_t>(v));
+    }
+    const auto seg = base.segment(cy.begin, cy.end - cy.begin + 1);
+    const bool used = withRef && static_cast<Eigen::Index>(c) < r.reference->cycleRmseDeg.rows();
+    for (double v : {cadence(static_cast<Eigen::Index>(c)), seg.maxCoeff(), seg.minCoeff(),
+                     used ? r.reference->cycleRmseDeg(static_cast<Eigen::Index>(c), kDetrend) : std::nan(""),
+                     used ? r.reference->cycleRmseDeg(static_cast<Eigen::Index>(c), kImufilter) : std::nan(""),
+                     used ? r.reference->cycleRmseDeg(static_cast<Eigen::Index>(c), kRobust) : std::nan("")}) {
+      cycles += ',';
+      detail::appendNumber(cycles, v);
+    }
+    cycles += '\n';
+  }
+  // summary.json
+  nlohmann::json s;
+  s["samples"] = rows.size();
+  s["cycles"] = r.cycles.cycles().size();
+  s["cadence_rpm"] = detail::stats(r.cycles.cadence());
+  s["knee_max_deg"] = detail::stats(r.cycles.kneeMaximum());
+  s["knee_min_deg"] = detail::stats(r.cycles.kneeMinimum());
+  if (withRef) {
+    const char* names[3] = {"detrend", "imufilter", "robust"};
+    for (int m = 0; m < 3; ++m)
+      s[names[m]] = {{"rmse_deg", detail::stats(r.reference->rmse[static_cast<std::size_t>(m)].wholeTrial)},
+                     {"rmse_last10_deg", detail::stats(r.reference->rmse[static_cast<std::size_t>(m)].lastCycles)}};
+    s["time_shift_samples"] = r.reference->timeShiftSamples;
+    s["lcss_kept_fraction"] = r.reference->lcssKeptFraction;
+    s["misalignment_source"] = r.misalignment.source;
+  }
+  s["notes"] = r.notes;
+  // Plots: the data above and a gnuplot script; drawn when gnuplot is installed.
+  const std::string script = std::string("# gnuplot knee.gp (in this directory)\n") +
+      "set datafile separator ','\nset key outside\n"
+      "set terminal pngcairo size 1000,600\nset output 'knee_vs_crank.png'\n"
+      "set xlabel 'crank angle (deg)'\nset ylabel 'knee angle (deg)'\n"
+      "plot 'angles.csv' every ::1 using 8:" + std::string(withRef ? "7" : "6") + " with dots title '" +
+      (withRef ? "reference" : "robust") + "'\n"
+      "set terminal svg size 1000,600\nset output 'knee_vs_crank.svg'\nreplot\n"
+      "set terminal pngcairo size 1000,600\nset output 'rmse_per_cycle.png'\n"
+      "set xlabel 'cycle'\nset ylabel 'RMSE (deg)'\n"
+      "plot 'cycles.csv' every ::1 using 1:7 with linespoints title 'detrend', '' every ::1 using 1:8 with linespoints "
+      "title 'imufilter', '' every ::1 using 1:9 with linespoints title 'robust'\n"
+      "set terminal svg size 1000,600\nset output 'rmse_per_cycle.svg'\nreplot\n";
+  io::csvtext::writeFileAtomically(dir / "angles.csv", angles);
+  io::csvtext::writeFileAtomically(dir / "cycles.csv", cycles);
+  io::csvtext::writeFileAtomically(dir / "summary.json", s.dump(2) + "\n");
+  io::csvtext::writeFileAtomically(dir / "knee.gp", script);
+}
+
+/// Runs gnuplot on knee.gp in `dir` when it is installed; says how to draw the plots otherwise.
+inline void drawPlots(const std::filesystem::path& dir, bool quiet) {
+  const bool have = std::system("command -v gnuplot >/dev/null 2>&1") == 0;
+  if (have) {
+    const std::string cmd = "cd '" + dir.string() + "' && gnuplot knee.gp >/dev/null 2>&1";
+    if (std::system(cmd.c_str()) != 0 && !quiet) std::fprintf(stderr, "knee: gnuplot failed; the data and knee.gp are in %s\n", dir.string().c_str());
+  } else if (!quiet) {
+    std::fprintf(stderr, "knee: gnuplot is not installed; draw the plots with: cd %s && gnuplot knee.gp\n",
+                 dir.string().c_str());
+  }
+}
+
+}  // namespace imujoint::cli
