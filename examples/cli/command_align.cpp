@@ -16,7 +16,8 @@ namespace imujoint::cli {
 namespace {
 
 struct AlignOptions {
-  std::string session, thighAcc, thighGyro, shankAcc, shankGyro, reference, out;
+  ImuFileOptions files;
+  std::string session, reference, out;
   bool bruteForce = false, quiet = false;
 };
 
@@ -26,15 +27,11 @@ void addAlignCommand(CLI::App& app) {
   auto o = std::make_shared<AlignOptions>();
   CLI::App* cmd = app.add_subcommand("align", "misalignment of the optical rigid bodies from an alignment recording");
   auto* session = cmd->add_option("--session", o->session, "session directory (uses its alignment/ folder) or an alignment folder");
-  auto* files = cmd->add_option("--thigh-acc", o->thighAcc, "MetaBase accelerometer file of the thigh IMU");
-  cmd->add_option("--thigh-gyro", o->thighGyro, "MetaBase gyroscope file of the thigh IMU");
-  cmd->add_option("--shank-acc", o->shankAcc, "MetaBase accelerometer file of the shank IMU");
-  cmd->add_option("--shank-gyro", o->shankGyro, "MetaBase gyroscope file of the shank IMU");
+  for (CLI::Option* f : addImuFileOptions(cmd, o->files)) session->excludes(f);
   cmd->add_option("--reference", o->reference, "reference.csv of the alignment recording");
   cmd->add_flag("--brute-force", o->bruteForce, "the paper's grid search (0-5 deg) instead of the closed form");
   cmd->add_option("--out", o->out, "misalignment.json")->required();
   cmd->add_flag("--quiet", o->quiet, "no progress on the terminal");
-  session->excludes(files);
   cmd->callback([o]() {
     std::filesystem::path dir;
     io::SyncedRecording imu;
@@ -45,10 +42,10 @@ void addAlignCommand(CLI::App& app) {
       imu = io::readSynchronisedSession(dir);
       reference = dir / "reference.csv";
     } else {
-      if (o->thighAcc.empty() || o->thighGyro.empty() || o->shankAcc.empty() || o->shankGyro.empty() || o->reference.empty())
+      if (!o->files.complete() || o->reference.empty())
         throw CLI::ValidationError("align", "give --session DIR, or the five files (--thigh-acc --thigh-gyro --shank-acc --shank-gyro --reference)");
-      imu = io::synchroniseDevices(io::readMetabaseCsv(o->thighAcc), io::readMetabaseCsv(o->thighGyro),
-                                   io::readMetabaseCsv(o->shankAcc), io::readMetabaseCsv(o->shankGyro));
+      imu = io::synchroniseDevices(io::readMetabaseCsv(o->files.thighAcc), io::readMetabaseCsv(o->files.thighGyro),
+                                   io::readMetabaseCsv(o->files.shankAcc), io::readMetabaseCsv(o->files.shankGyro));
       reference = o->reference;
     }
     AlignmentRecordingParams p;

@@ -19,7 +19,8 @@ namespace {
 
 struct KneeOptions {
   std::vector<std::string> sessions;
-  std::string thighAcc, thighGyro, shankAcc, shankGyro, reference, misalignment, out;
+  ImuFileOptions files;
+  std::string reference, misalignment, out;
   bool quiet = false;
 };
 
@@ -77,15 +78,11 @@ void addKneeCommand(CLI::App& app) {
   auto o = std::make_shared<KneeOptions>();
   CLI::App* cmd = app.add_subcommand("knee", "knee angle by the paper's methods and ours, with cycle statistics");
   auto* session = cmd->add_option("--session", o->sessions, "session directories (thigh_acc.csv … [reference.csv] [alignment/])");
-  auto* files = cmd->add_option("--thigh-acc", o->thighAcc, "MetaBase accelerometer file of the thigh IMU");
-  cmd->add_option("--thigh-gyro", o->thighGyro, "MetaBase gyroscope file of the thigh IMU");
-  cmd->add_option("--shank-acc", o->shankAcc, "MetaBase accelerometer file of the shank IMU");
-  cmd->add_option("--shank-gyro", o->shankGyro, "MetaBase gyroscope file of the shank IMU");
+  for (CLI::Option* f : addImuFileOptions(cmd, o->files)) session->excludes(f);
   cmd->add_option("--reference", o->reference, "optical reference.csv (overrides the session's)");
   cmd->add_option("--misalignment", o->misalignment, "misalignment.json of `imujoint align`");
   cmd->add_option("--out", o->out, "output directory (one sub-directory per session when several)")->required();
   cmd->add_flag("--quiet", o->quiet, "no progress or summary on the terminal");
-  session->excludes(files);
   cmd->callback([o]() {
     std::vector<std::pair<KneeInputs, std::filesystem::path>> jobs;
     const std::filesystem::path out(o->out);
@@ -98,9 +95,9 @@ void addKneeCommand(CLI::App& app) {
         jobs.emplace_back(in, o->sessions.size() == 1 ? out : out / (name.empty() ? "session" : name));
       }
     } else {
-      if (o->thighAcc.empty() || o->thighGyro.empty() || o->shankAcc.empty() || o->shankGyro.empty())
+      if (!o->files.complete())
         throw CLI::ValidationError("knee", "give --session DIR, or all four of --thigh-acc --thigh-gyro --shank-acc --shank-gyro");
-      KneeInputs in{o->thighAcc, o->thighGyro, o->shankAcc, o->shankGyro, {}, {}, {}};
+      KneeInputs in{o->files.thighAcc, o->files.thighGyro, o->files.shankAcc, o->files.shankGyro, {}, {}, {}};
       if (!o->reference.empty()) in.reference = o->reference;
       if (!o->misalignment.empty()) in.misalignment = o->misalignment;
       jobs.emplace_back(in, out);

@@ -7,13 +7,29 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <imujoint/io.hpp>
 #include <imujoint/pipeline.hpp>
 
 namespace imujoint::cli {
+
+/// The four MetaBase files named on the command line (knee and align take the same options).
+struct ImuFileOptions {
+  std::string thighAcc, thighGyro, shankAcc, shankGyro;
+  bool complete() const { return !thighAcc.empty() && !thighGyro.empty() && !shankAcc.empty() && !shankGyro.empty(); }
+};
+
+/// Adds --thigh-acc --thigh-gyro --shank-acc --shank-gyro; returns the options so that --session can exclude them.
+inline std::vector<CLI::Option*> addImuFileOptions(CLI::App* cmd, ImuFileOptions& f) {
+  return {cmd->add_option("--thigh-acc", f.thighAcc, "MetaBase accelerometer file of the thigh IMU"),
+          cmd->add_option("--thigh-gyro", f.thighGyro, "MetaBase gyroscope file of the thigh IMU"),
+          cmd->add_option("--shank-acc", f.shankAcc, "MetaBase accelerometer file of the shank IMU"),
+          cmd->add_option("--shank-gyro", f.shankGyro, "MetaBase gyroscope file of the shank IMU")};
+}
 
 /// The four MetaBase files of a trial, an optional reference and misalignment.
 struct KneeInputs {
