@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <future>
 #include <optional>
 #include <string>
 #include <vector>
@@ -104,8 +105,13 @@ struct KneeResult {
 
 inline KneeResult runKnee(const KneeInputs& in) {
   KneeResult r;
-  r.grid = io::synchroniseDevices(io::readMetabaseCsv(in.thighAcc), io::readMetabaseCsv(in.thighGyro),
-                                  io::readMetabaseCsv(in.shankAcc), io::readMetabaseCsv(in.shankGyro));
+  // Reading and parsing the text is half the work: the five files are read in parallel.
+  auto read = [](const std::filesystem::path& p) { return std::async(std::launch::async, io::readMetabaseCsv, p); };
+  auto thighAcc = read(in.thighAcc), thighGyro = read(in.thighGyro), shankAcc = read(in.shankAcc),
+       shankGyro = read(in.shankGyro);
+  std::future<io::ReferenceTable> reference;
+  if (in.reference) reference = std::async(std::launch::async, io::readReferenceCsv, *in.reference);
+  r.grid = io::synchroniseDevices(thighAcc.get(), thighGyro.get(), shankAcc.get(), shankGyro.get());
   for (const io::StreamGap& g : r.grid.gaps) r.notes.push_back(io::describeGap(g, r.grid.utcOffsetMinutes));
   TwoImuRecording rec;
   rec.rateHz = r.grid.rateHz;
@@ -125,7 +131,7 @@ inline KneeResult runKnee(const KneeInputs& in) {
     } else {
       r.notes.push_back("no misalignment given (--misalignment or alignment/): the optical rotations are used as they are");
     }
-    const io::FilledReference ref = io::fillReferenceGaps(io::readReferenceCsv(*in.reference));
+    const io::FilledReference ref = io::fillReferenceGaps(reference.get());
     for (const io::ReferenceGap& g : ref.gaps)
       r.notes.push_back(in.reference->string() + ": " + g.channel + " occluded for " + std::to_string(g.frames) +
                         " frames from t = " + std::to_string(g.startTime) + " s (left out)");
