@@ -9,3 +9,8 @@ imujoint_strict_warnings(evaluate_broad)
 add_executable(evaluate_robust evaluate_robust.cpp)
 target_link_libraries(evaluate_robust PRIVATE imujoint::imujoint)
 imujoint_strict_warnings(evaluate_robust)
+
+# research_orient DIR "k=v,..." ...: phase-1 research harness of issue 11 (draft online/offline variants on BROAD).
+add_executable(research_orient research/research_orient.cpp)
+target_link_libraries(research_orient PRIVATE imujoint::imujoint)
+imujoint_strict_warnings(research_orient)
