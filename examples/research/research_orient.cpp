@@ -38,9 +38,9 @@ static bool set(P& p, OP& o, bool& offline, const std::string& k, double v) {
       {"tauDrift", &p.tauDrift}, {"restGyroThreshold", &p.restGyroThreshold}, {"restAccThreshold", &p.restAccThreshold},
       {"restMinTime", &p.restMinTime}, {"tauRest", &p.tauRest}, {"tauTremor", &p.tauTremor},
       {"offsetSigma", &p.offsetSigma}, {"offsetWanderTime", &p.offsetWanderTime}, {"restNoiseFloor", &p.restNoiseFloor},
-      {"tauBiasRest", &p.tauBiasRest}, {"levelBeta", &p.levelBeta}, {"corrTime", &p.corrTime}, {"zeta", &p.zeta}, {"scaleRate", &p.scaleRate}, {"tauScale", &p.tauScale}, {"scaleClip", &p.scaleClip}, {"levelMax", &p.levelMax}, {"tauYVar", &p.tauYVar}, {"tauLevel", &p.tauLevel}, {"levelRef", &p.levelRef}, {"levelClip", &p.levelClip}, {"oTau", &o.tauSmooth}, {"oTauRest", &o.tauSmoothRest}, {"oRateRef", &o.rateRef},
-      {"oIter", &o.iterations}, {"oDriftTau", &o.tauDriftSmooth}};
-  std::map<std::string, int*> di = {{"biasMode", &p.biasMode}, {"keepDrift", &p.keepDrift}, {"refType", &p.refType},
+      {"tauBiasRest", &p.tauBiasRest}, {"levelBeta", &p.levelBeta}, {"corrTime", &p.corrTime}, {"zeta", &p.zeta}, {"kMax", &p.kMax}, {"scaleMinTime", &p.scaleMinTime}, {"scaleLeak", &p.scaleLeak}, {"scaleRate", &p.scaleRate}, {"tauScale", &p.tauScale}, {"scaleClip", &p.scaleClip}, {"levelMax", &p.levelMax}, {"tauYVar", &p.tauYVar}, {"tauLevel", &p.tauLevel}, {"levelRef", &p.levelRef}, {"levelClip", &p.levelClip}, {"oTau", &o.tauSmooth}, {"oTauRest", &o.tauSmoothRest}, {"oRateRef", &o.rateRef},
+      {"oIter", &o.iterations}, {"oZeta", &o.zeta2}, {"oTau2", &o.tau2}, {"oDriftTau", &o.tauDriftSmooth}};
+  std::map<std::string, int*> di = {{"biasMode", &p.biasMode}, {"keepDrift", &p.keepDrift}, {"refType", &p.refType}, {"startRest", &p.startRest},
       {"relAbs", &p.relAbs}, {"scaleNorm", &p.scaleNorm}, {"scaleSym", &p.scaleSym}, {"oMode", &o.mode}, {"oScale", &o.fitScale}, {"oUseScale", &o.useScale}};
   if (k == "offline") { offline = v != 0; return true; }
   if (d.count(k)) { *d[k] = v; return true; }
@@ -60,7 +60,7 @@ double runOnline(const Trial& t, const P& p) {
     up.row(i) = f.up().transpose();
     if (dg && (f.rest() != prevRest || i % 2000 == 0)) {
       const Eigen::Vector3d b = f.gyroBias() * kDegPerRad;
-      std::fprintf(stderr, "t=%8.2f rest=%d mov=%g bias=(%.3f %.3f %.3f) var=%.2e gvar=%.2e\n", t.in.time(i), f.rest(),
+      std::fprintf(stderr, "t=%8.2f rest=%d mov=%g E=%.4f bias=(%.3f %.3f %.3f) var=%.2e gvar=%.2e\n", t.in.time(i), f.rest(), f.state().E.norm(),
                    t.truth(i, 4), b.x(), b.y(), b.z(), std::sqrt(f.state().biasVariance) * kDegPerRad,
                    std::sqrt(f.state().gyroVar) * kDegPerRad);
     }
@@ -107,7 +107,10 @@ int main(int argc, char** argv) {
   std::printf("%-40s", "variant");
   for (auto& t : trials) std::printf(" %6s", t.id.c_str());
   std::printf("   mean  nworse maxexcess\n");
+  const bool loco = std::getenv("LOCO") != nullptr;
+  std::vector<std::vector<double>> res;
   for (int a = 2; a < argc; ++a) {
+    res.emplace_back();
     P p;
     OP o;
     bool offline = false;
@@ -127,6 +130,7 @@ int main(int argc, char** argv) {
     for (auto& t : trials) {
       const double r = offline ? runOffline(t, p, o) : runOnline(t, p);
       const double v = offline ? kVqf.at(t.id).second : kVqf.at(t.id).first;
+      res.back().push_back(r);
       sum += r;
       maxEx = std::max(maxEx, r - v);
       if (r > v + 0.02) ++worse;
@@ -134,5 +138,33 @@ int main(int argc, char** argv) {
     }
     std::printf(" %6.4f %4d %8.3f\n", sum / trials.size(), worse, maxEx);
     std::fflush(stdout);
+  }
+  if (loco) {
+    auto cat = [](const std::string& id) {
+      static const std::map<std::string, int> c = {{"01", 0}, {"02", 0}, {"04", 0}, {"06", 1}, {"07", 1}, {"09", 1},
+                                                    {"11", 2}, {"12", 2}, {"15", 3}, {"16", 3}, {"21", 4},
+                                                    {"25", 5}, {"26", 5}, {"28", 5}, {"33", 5}};
+      return c.at(id);
+    };
+    const char* names[] = {"slow rotation", "fast rotation", "slow translation", "fast translation", "combined", "disturbed"};
+    std::vector<double> held(trials.size());
+    for (int c = 0; c < 6; ++c) {
+      std::size_t best = 0;
+      double bestMean = 1e9;
+      for (std::size_t v = 0; v < res.size(); ++v) {
+        double s2 = 0;
+        int m = 0;
+        for (std::size_t t = 0; t < trials.size(); ++t)
+          if (cat(trials[t].id) != c) { s2 += res[v][t]; ++m; }
+        if (s2 / m < bestMean) { bestMean = s2 / m; best = v; }
+      }
+      std::printf("held out %-17s -> chosen %s:", names[c], argv[2 + best]);
+      for (std::size_t t = 0; t < trials.size(); ++t)
+        if (cat(trials[t].id) == c) { held[t] = res[best][t]; std::printf(" %s=%.3f", trials[t].id.c_str(), held[t]); }
+      std::printf("\n");
+    }
+    double hs = 0;
+    for (double h : held) hs += h;
+    std::printf("held-out mean %.4f\n", hs / held.size());
   }
 }

@@ -30,6 +30,8 @@ struct OfflineDraftParams {
   Scalar iterations = Scalar(0);     ///< offset refinements
   Scalar tauDriftSmooth = Scalar(10);  ///< [s] window of the offset refinement
   int mode = 0;                      ///< 0: cascade forward-backward, 1: mean of forward and backward
+  Scalar zeta2 = Scalar(0.6);
+  Scalar tau2 = Scalar(3);
   int useScale = 1;                  ///< 1: the passes' final scale estimates (mean) in the smoothing strapdown
   int fitScale = 0;                  ///< 1: fit a constant gyro scale/misalignment matrix and offset (12 values)
 };
@@ -80,6 +82,7 @@ Samples3<Scalar> offlineDraftUp(const Samples3<Scalar>& gyro, const Samples3<Sca
 
   const Scalar sm = p.tauSmooth / 3, sr = p.tauSmoothRest / 3;
   const Scalar rM = sm * sm / ts, rR = sr * sr / ts;
+  const Scalar rM2 = p.tau2 * p.tau2 / ts, rR2 = p.tauSmoothRest * p.tauSmoothRest / ts;
   std::vector<Quat<Scalar>> qI(n);
   Samples3<Scalar> aI(n, 3), g(n, 3), up(n, 3);
   std::vector<Scalar> k(n);
@@ -129,7 +132,26 @@ Samples3<Scalar> offlineDraftUp(const Samples3<Scalar>& gyro, const Samples3<Sca
         y.row(i) = s3.transpose();
       }
     };
-    if (p.mode == 0) {
+    auto second = [&](const Samples3<Scalar>& x, Samples3<Scalar>& y, bool fwd) {
+      // 2nd-order low-pass (damping zeta2, DC delay tau2 at rest/motion as the Kalman gains give)
+      V pos = x.row(fwd ? 0 : n - 1).transpose(), vel = V::Zero();
+      Scalar var = Scalar(1e6) * ts;
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const Eigen::Index i = fwd ? j : n - 1 - j;
+        var += ts;
+        const Scalar kk = var / (var + (rest[i] ? rR2 : rM2));
+        var *= 1 - kk;
+        const Scalar z2 = p.zeta2 * p.zeta2;
+        vel += 4 * z2 * kk * kk * (V(x.row(i).transpose()) - pos) - 4 * z2 * kk * vel;
+        pos += vel;
+        y.row(i) = pos.transpose();
+      }
+    };
+    if (p.mode == 3) {
+      Samples3<Scalar> tmp(n, 3);
+      second(aI, tmp, true);
+      second(tmp, g, false);
+    } else if (p.mode == 0) {
       Samples3<Scalar> tmp(n, 3);
       forward(aI, tmp);
       backward(tmp, g);

@@ -48,6 +48,10 @@ struct OnlineDraftParams {
   Scalar zeta = Scalar(0.70710678);  ///< damping of the 2nd-order reference (refType 1); delay = tauAcc
   Scalar tauScale = Scalar(0);   ///< [s] integral time of the scale/misalignment estimate (0 = off)
   int scaleSym = 1;
+  int startRest = 0;
+  Scalar kMax = Scalar(0.05);
+  Scalar scaleMinTime = Scalar(0);  ///< [s] shortest learning time constant (NLMS cap)
+  Scalar scaleLeak = Scalar(0);  ///< [s] leak of the scale estimate towards 0 in motion (0 = none)
   int scaleNorm = 0;
   Scalar scaleRate = Scalar(0.1);  ///< [rad/s] regularising rate of the normalised scale update              ///< 1: symmetric part only
   Scalar scaleClip = Scalar(0.02);  ///< largest |E_ij|
@@ -155,9 +159,24 @@ public:
     }
     if (p_.refType == 2) {
       s.refVariance += ts_ * (Scalar(1) + rate.norm() * invRateRef_);
-      const Scalar k = s.refVariance / (s.refVariance + (s.rest ? rRest_ : rMotion_) * rScale);
-      s.lastK = k;
+      Scalar k = s.refVariance / (s.refVariance + (s.rest ? rRest_ : rMotion_) * rScale);
       s.refVariance *= Scalar(1) - k;
+      // the discrete 2nd-order section is well damped only while wc·Ts = 2·zeta·k is small: at the start (k -> 1)
+      // it would overshoot, so the time constant is never shorter than 1/(0.25) samples
+      s.lastK = k;
+      if (k > p_.kMax) {
+        // start-up: the reference has no prior yet; a running mean (first order) until the gain is small,
+        // where the 2nd-order section is well damped
+        s.gI += k * (accI - s.gI);
+        s.r3 += k * (rotI - s.r3);
+        s.bw1.setZero();
+        s.rv.setZero();
+        if (p_.tauScale > 0)
+          for (int j = 0; j < 3; ++j) {
+            s.phi[j] += k * (rawRate(j) * rotI - s.phi[j]);
+            s.phiV[j].setZero();
+          }
+      } else {
       const Scalar c1 = 4 * p_.zeta * p_.zeta * k * k, c2 = 4 * p_.zeta * p_.zeta * k;
       s.bw1 += c1 * (accI - s.gI) - c2 * s.bw1;
       s.gI += s.bw1;
@@ -168,7 +187,7 @@ public:
           s.phiV[j] += c1 * (rawRate(j) * rotI - s.phi[j]) - c2 * s.phiV[j];
           s.phi[j] += s.phiV[j];
         }
-        s.w2 += c1 * (rawRate.squaredNorm() - s.w2);  // (first-order, same gain scale)
+      }
       }
     } else if (p_.refType >= 3) {
       using V12 = Eigen::Matrix<Scalar, 12, 1>;
@@ -235,7 +254,7 @@ public:
         const Eigen::Matrix<Scalar, 3, 2> K = PC * S.inverse();
         s.bias += K * y;
         s.P -= K * PC.transpose();
-      } else if (p_.tauDrift > 0 && !s.rest && p_.biasMode != 3) {
+      } else if (p_.tauDrift > 0 && !s.rest && p_.biasMode != 3 && s.lastK <= p_.kMax) {
         const Vec3<Scalar> missing =
             s.r3.transpose() * (s.qE.conjugate() * Vec3<Scalar>(2 * corr.x(), 2 * corr.y(), Scalar(0)));
         if (s.motionTime < p_.tauDrift) s.motionTime += ts_;
@@ -249,10 +268,12 @@ public:
             const Scalar pw = (s.phi[0].squaredNorm() + s.phi[1].squaredNorm() + s.phi[2].squaredNorm()) / 3;
             dE /= p_.tauScale * (pw + p_.scaleRate * p_.scaleRate);
           } else {
-            dE /= p_.tauScale * (s.w2 + Scalar(0.01));
+            const Scalar pw = (s.phi[0].squaredNorm() + s.phi[1].squaredNorm() + s.phi[2].squaredNorm()) / 3;
+            dE /= p_.tauScale * Scalar(0.01) + p_.scaleMinTime * pw;
           }
           if (p_.scaleSym) dE = ((dE + dE.transpose()) / 2).eval();
           s.E += dE;
+          if (p_.scaleLeak > 0) s.E *= 1 - ts_ / p_.scaleLeak;
           s.E = s.E.cwiseMax(-p_.scaleClip).cwiseMin(p_.scaleClip);
         }
       }
@@ -381,6 +402,13 @@ private:
     s.gf1 = s.gf2 = s.restGyro = gyro;
     s.af1 = s.af2 = s.restAcc = acc;
     s.biasVariance = p_.offsetSigma * p_.offsetSigma;
+    // the gyro noise at rest is not known yet: start from the largest deviation rest allows
+    s.gyroVar = p_.restGyroThreshold * p_.restGyroThreshold;
+    if (p_.startRest) {
+      // a recording starts at rest (the protocol's calibration window): rest until the first sample that is not still
+      s.restTime = p_.restMinTime;
+      s.rest = true;
+    }
     s.P = Mat3<Scalar>::Identity() * s.biasVariance;
     s.initialised = true;
   }
