@@ -6,6 +6,8 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 CONFIG REQUIRED)
+# std::thread in the brute-force misalignment search (alignment/misalignment_search.hpp).
+find_package(Threads REQUIRED)
 if(Eigen3_VERSION VERSION_LESS 3.4)
   message(FATAL_ERROR "imujoint needs Eigen >= 3.4, found ${Eigen3_VERSION}")
 endif()
@@ -16,7 +18,7 @@ target_include_directories(imujoint INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(imujoint INTERFACE cxx_std_17)
-target_link_libraries(imujoint INTERFACE Eigen3::Eigen)
+target_link_libraries(imujoint INTERFACE Eigen3::Eigen Threads::Threads)
 
 # ---- install ---------------------------------------------------------------
 set(IMUJOINT_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/imujoint)
@@ -32,20 +34,24 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/imujointConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/imujointConfigVersion.cmake
         DESTINATION ${IMUJOINT_CMAKE_DIR})
 
-# ---- our own targets: only when imujoint is the top-level project ----------
-if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
-  option(IMUJOINT_BUILD_TESTS "Build the tests" ON)
-  option(IMUJOINT_BUILD_BENCHMARKS "Build the benchmarks" ON)
-  option(IMUJOINT_BUILD_EXAMPLES "Build the examples and the imujoint command" ON)
+# ---- our own targets: on by default only when imujoint is the top-level project
+# (a project that add_subdirectory()s imujoint gets the library alone unless it
+# asks for more).
+string(COMPARE EQUAL "${CMAKE_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}" IMUJOINT_IS_TOP_LEVEL)
+option(IMUJOINT_BUILD_TESTS "Build the tests" ${IMUJOINT_IS_TOP_LEVEL})
+option(IMUJOINT_BUILD_BENCHMARKS "Build the benchmarks" ${IMUJOINT_IS_TOP_LEVEL})
+option(IMUJOINT_BUILD_EXAMPLES "Build the examples and the imujoint command" ${IMUJOINT_IS_TOP_LEVEL})
+option(IMUJOINT_HEADER_CHECK "ctest: compile every public header alone and before every other one" ON)
+if(IMUJOINT_BUILD_TESTS OR IMUJOINT_BUILD_BENCHMARKS OR IMUJOINT_BUILD_EXAMPLES)
   include(cmake/imujointWarnings.cmake)
-  if(IMUJOINT_BUILD_EXAMPLES)
-    add_subdirectory(examples)
-  endif()
-  if(IMUJOINT_BUILD_TESTS)
-    enable_testing()
-    add_subdirectory(tests)
-  endif()
-  if(IMUJOINT_BUILD_BENCHMARKS)
-    add_subdirectory(benchmarks)
-  endif()
+endif()
+if(IMUJOINT_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(IMUJOINT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(IMUJOINT_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
 endif()

@@ -1,10 +1,10 @@
 // evaluate_broad DIR: runs every orientation method of imujoint on every BROAD
 // trial CSV in DIR (columns t_s, gyr_*, acc_*, opt_q*, movement; see
-// shared/data/broad/README.md and docs/eskf-evaluation.md) and prints a
+// docs/eskf-evaluation.md; BROAD: Laidig et al., Data 6(7):72, 2021) and prints a
 // markdown table of the inclination RMSE (deg) per trial and method, with
 // VQF's published-here figure beside ours.
 //
-// Metric (BROAD, examples/broad_metric.hpp): inclination error = angle between
+// Metric (BROAD, imujoint/metrics/inclination.hpp): inclination error = angle between
 // the estimated and the optical "up" axis in the body frame; RMSE over samples
 // with movement == 1 and a finite optical quaternion.
 #include <algorithm>
@@ -16,19 +16,17 @@
 #include <string>
 #include <vector>
 
-#include <imujoint/calibration.hpp>
-#include <imujoint/error_state_kalman.hpp>
+#include <imujoint/imujoint.hpp>
 #include <imujoint/io/orient_csv.hpp>
-#include "broad_metric.hpp"
-#include "sora_orientation.hpp"
 
 namespace {
 
 using namespace imujoint;
-using examples::inclinationRmse;
+
+double inclinationRmse(const Samples3<double>& up, const Eigen::MatrixXd& truth) { return inclinationRmseDeg(up, truth); }
 
 // VQF (6D, default parameters) on the five shared trials, measured on this
-// machine (shared/data/broad/README.md), keyed by the trial number.
+// machine with VQF's own implementation, keyed by the trial number.
 const std::map<std::string, double> kVqf = {{"02", 0.43}, {"07", 1.02}, {"11", 0.42}, {"16", 0.54}, {"25", 0.38}};
 constexpr double kVqfMean = 0.56;
 
@@ -83,11 +81,11 @@ int main(int argc, char** argv) {
       const io::OrientInput in = io::readOrientCsv(file.string());
       const Eigen::MatrixXd truth =
           io::readCsvColumns(file.string(), {"opt_qw", "opt_qx", "opt_qy", "opt_qz", "movement"});
-      const double ts = 1.0 / io::medianSampleRate(in.time, file.string());
+      const double ts = 1.0 / medianSampleRate(in.time, file.string());
       const double r[4] = {inclinationRmse(runEskf(EskfMode::Imufilter, in, ts), truth),
                            inclinationRmse(runImufilterPaper(in, truth, ts), truth),
                            inclinationRmse(runEskf(EskfMode::Robust, in, ts), truth),
-                           inclinationRmse(examples::soraOrientation(in.gyro, in.acc, ts).up, truth)};
+                           inclinationRmse(SoraIntegratord(ts).batch(in.gyro, in.acc).up, truth)};
       const std::string stem = file.stem().string();
       const auto v = kVqf.find(stem.substr(0, 2));
       char vqf[32] = "–";
