@@ -14,7 +14,7 @@
 #include <imujoint/io/orient_csv.hpp>
 #include <imujoint/orientation/robust_online_draft.hpp>
 #include <imujoint/orientation/offline_smoother_draft.hpp>
-#include "../broad_metric.hpp"
+#include <imujoint/metrics/inclination.hpp>
 
 using namespace imujoint;
 using P = detail::OnlineDraftParams<double>;
@@ -77,16 +77,16 @@ double runOnline(const Trial& t, const P& p) {
         w += t.in.gyro.row(i).norm();
         la += std::pow(t.in.acc.row(i).norm() - 9.81, 2);
       }
-      std::fprintf(stderr, "t=%6.1f err=%.3f |w|=%6.1f deg/s lin=%.2f mov=%g\n", t.in.time(b0), examples::inclinationRmse(u, tr),
+      std::fprintf(stderr, "t=%6.1f err=%.3f |w|=%6.1f deg/s lin=%.2f mov=%g\n", t.in.time(b0), inclinationRmseDeg(u, tr),
                    w / bin * kDegPerRad, std::sqrt(la / bin), t.truth(b0, 4));
     }
   }
-  return examples::inclinationRmse(up, t.truth);
+  return inclinationRmseDeg(up, t.truth);
 }
 
 double runOffline(const Trial& t, const P& p, const OP& o) {
   Samples3<double> up = detail::offlineDraftUp<double>(t.in.gyro, t.in.acc, t.ts, p, o);
-  return examples::inclinationRmse(up, t.truth);
+  return inclinationRmseDeg(up, t.truth);
 }
 
 int main(int argc, char** argv) {

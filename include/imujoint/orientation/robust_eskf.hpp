@@ -1,45 +1,41 @@
 #pragma once
 /// \file
 /// RobustEskf<S>: our own robust 6D orientation filter (gyroscope +
-/// accelerometer), the default mode of ErrorStateKalman. Same interface and
-/// frames as ImufilterEskf: inputs in the body frame (gyro rad/s, accelerometer
-/// m/s² with the physical sign); orientation() body -> global with z up, heading
-/// arbitrary (body x to "north" at the first sample); up() the global z axis in
-/// the body frame. Unusable samples (non-finite or beyond the physical limits of
-/// orientation_batch.hpp) and a zero first accelerometer sample are skipped,
-/// leave the state exactly as it was, and are counted.
+/// accelerometer), the online (causal, streaming) mode of ErrorStateKalman. Same
+/// interface and frames as ImufilterEskf: inputs in the body frame (gyro rad/s,
+/// accelerometer m/s² with the physical sign); orientation() body -> global with
+/// z up, heading arbitrary (body x to "north" at the first sample); up() the
+/// global z axis in the body frame. Unusable samples (non-finite or beyond the
+/// physical limits of orientation_batch.hpp) and a zero first accelerometer
+/// sample are skipped, leave the state exactly as it was, and are counted.
 ///
-/// Design (docs/robust-eskf.md has the equations and the evidence):
-///  1. Strapdown: the gyro, less its offset, is integrated into q_I: body -> a
-///     quasi-inertial frame I that drifts only by the gyro errors (with the
-///     two-sample coning correction).
+/// Design (docs/robust-eskf.md has the equations, the evidence on BROAD and the
+/// leave-one-category-out validation):
+///  1. Strapdown: the gyro, less its offset and corrected by the learnt
+///     scale/misalignment matrix, is integrated into q_I: body -> a quasi-inertial
+///     frame I that drifts only by the remaining gyro errors (two-sample coning term).
 ///  2. Gravity reference: every accelerometer sample is rotated into I and
-///     low-passed there (three equal first-order stages). Linear acceleration is
-///     the derivative of a bounded velocity, so its mean over seconds in an
-///     inertial frame vanishes while gravity's does not: the low-passed vector is
-///     gravity. Its gain comes from a scalar Kalman filter: the reference
-///     direction random-walks by the gyro error (offset uncertainty at rest, plus
-///     an uncertainty that grows with the angle turned through, for scale and
-///     misalignment errors), against a fixed linear-acceleration noise, and a
-///     smaller one at rest. So the time constant shortens when the sensor turns
-///     fast (the gyro is then the weak part) and is long otherwise.
+///     low-passed there by a second-order section (damping referenceDamping, DC
+///     delay tauAcc). Linear acceleration is the derivative of a bounded velocity,
+///     so its mean over seconds in an inertial frame vanishes while gravity's does
+///     not (VQF's idea, Laidig & Seel 2023). The gain starts as a running mean (no
+///     prior) and settles to tauAcc in motion, tauAccRest at rest.
 ///  3. Tilt: q_E (I -> global, rotations about horizontal axes only) is turned
 ///     each sample so that the reference points up; output q = q_E * q_I.
-///  4. Gyro offset: at rest (gyro and accelerometer within thresholds of their
-///     low-pass for a while) the low-passed gyro is the offset. In motion the
-///     tilt corrections are integrated into a motion drift rate (the integral
-///     part of a PI loop), released again at rest. A body-frame offset reaches
-///     the reference through the same three-stage low-pass, so the corrections
-///     are mapped to the body frame with the low-passed body -> I rotation (the
-///     true regressor), not the current one: components that turn with the body
-///     faster than the reference can follow are then (correctly) seen as
-///     unobservable instead of feeding back with the wrong phase, which made a
-///     steady 60 °/s turn diverge. Only the horizontal part is used. The
-///     integral time grows with the time in motion (a running mean of the
-///     corrections) from tauAcc up to tauDrift.
+///  4. Gyro errors from the tilt corrections (what the gyro failed to turn), each
+///     mapped with the low-passed regressor the reference saw it through:
+///     a. a motion drift rate (the integral part of a PI loop, released at rest);
+///     b. the gyro's scale/misalignment (symmetric 3×3, normalised LMS): a scale
+///        error drifts I in proportion to the turn rate, which the offset cannot
+///        describe (fast turns: 0.2-0.5 % of 400 °/s is 1-2 °/s).
+///  5. Rest: gyro and accelerometer, pre-filtered against hand tremor (4-12 Hz),
+///     close to their 0.5 s low-pass and the low-passed gyro close to the offset
+///     estimate, for restMinTime. At rest a scalar Kalman filter measures the
+///     offset with the gyro's own noise variance (measured at rest): the mean of
+///     the still window first, then every sample. Between rests the offset's
+///     variance grows as a random walk, so the next rest weighs it correctly.
 #include <algorithm>
 #include <cmath>
-
 #include <cstdint>
 
 #include "imujoint/core/checks.hpp"
@@ -71,55 +67,81 @@ inline void renormalise(Quat<Scalar>& q) {
 
 }  // namespace detail
 
-/// Parameters of RobustEskf; every time constant in seconds, so the same values
-/// hold at any sample rate.
+/// Parameters of RobustEskf; every time in seconds and every rate in rad/s, so
+/// the same values hold at any sample rate.
 template <class Scalar>
 struct RobustEskfParams {
-  /// [s] time constant of the gravity reference in motion while not turning: the sum of its three
-  /// stages. Longer rejects more linear acceleration, shorter follows gyro errors faster. Default 6.
-  Scalar tauAcc = Scalar(6);
-  /// [s] time constant of the gravity reference at rest (the accelerometer then measures gravity
-  /// only, up to its noise). Default 1.
+  /// [s] DC delay (time constant) of the gravity reference in motion. Longer rejects more linear
+  /// acceleration, shorter follows the remaining gyro errors faster. Default 3 (VQF's tauAcc).
+  Scalar tauAcc = Scalar(3);
+  /// [s] the same at rest (the accelerometer then measures gravity only, up to its noise). Default 1.
   Scalar tauAccRest = Scalar(1);
-  /// [rad/s] turn rate at which the uncertainty the gyro's scale/misalignment errors add to the
-  /// quasi-inertial frame equals the offset's: the process noise is q0·(1 + |w|/rateRef), i.e. it
-  /// grows with the angle turned through. Default 5 rad/s (≈ 290 °/s).
-  Scalar rateRef = Scalar(5);
+  /// [-] damping ratio of the reference's second-order section, in (0, 1]: below 1/sqrt(2) the
+  /// roll-off is sharper (more linear acceleration rejected at the same delay) at the cost of overshoot
+  /// (9.5 % at 0.6). Default 0.6.
+  Scalar referenceDamping = Scalar(0.6);
   /// [s] longest integral time of the motion drift rate (the gyro offset seen in motion, from the tilt
   /// corrections): after rest it grows with the time in motion, from tauAcc up to this; 0 turns the
   /// drift estimate off. Default 10.
   Scalar tauDrift = Scalar(10);
-  /// [rad/s] rest: largest deviation of a gyro sample from the low-passed gyro, and largest low-passed
-  /// gyro (so an offset above it is not learnt at rest). Default 2 °/s.
+  /// [s] learning time constant of the gyro scale/misalignment estimate while turning faster than
+  /// scaleRate (never shorter, so its loop around the reference, which lags by tauAcc, cannot ring);
+  /// 0 turns the estimate off. Default 20.
+  Scalar scaleTime = Scalar(20);
+  /// [rad/s] turn rate below which the scale estimate learns more slowly, by (rate/scaleRate)²: a scale
+  /// error only shows when the sensor turns. Default 0.316 (≈ 18 °/s).
+  Scalar scaleRate = Scalar(0.316);
+  /// [-] largest magnitude of each element of the scale/misalignment estimate. Default 0.02 (2 %).
+  Scalar scaleLimit = Scalar(0.02);
+  /// [rad/s] rest: largest deviation of the (tremor-filtered) gyro from its low-pass, and of the
+  /// low-passed gyro from the offset estimate (widened by twice the estimate's uncertainty). Default 2 °/s.
   Scalar restGyroThreshold = Scalar(2 * kRadPerDeg);
-  /// [m/s²] rest: largest deviation of an accelerometer sample from the low-passed one. Default 0.5.
+  /// [m/s²] rest: largest deviation of the (tremor-filtered) accelerometer from its low-pass. Default 0.5.
   Scalar restAccThreshold = Scalar(0.5);
   /// [s] time both deviations must stay below threshold before rest is declared. Default 1.5.
   Scalar restMinTime = Scalar(1.5);
   /// [s] time constant of the gyro/accelerometer low-pass used for rest detection. Default 0.5.
   Scalar tauRest = Scalar(0.5);
-  /// [s] time constant with which the offset follows the low-passed gyro at rest (and the motion
-  /// drift rate is released). Default 3.
-  Scalar tauBiasRest = Scalar(3);
+  /// [s] time constant of the two first-order stages that remove hand tremor (physiological tremor is
+  /// 4-12 Hz; two stages of 0.08 s attenuate 8 Hz 17-fold) before the rest tests; 0 tests the raw
+  /// samples. Default 0.08.
+  Scalar tauTremor = Scalar(0.08);
+  /// [rad/s] prior standard deviation of the gyro offset per axis (an uncompensated MEMS gyro).
+  /// Default 1 °/s.
+  Scalar offsetSigma = Scalar(1 * kRadPerDeg);
+  /// [rad/s/sqrt(s)] random walk of the offset (its in-run drift): the variance grows by this² per
+  /// second between rests. Default 0.01 °/s/sqrt(s) (0.1 °/s in 100 s).
+  Scalar offsetRandomWalk = Scalar(0.01 * kRadPerDeg);
+  /// [rad/s] floor of the gyro noise standard deviation used by the rest measurement. Default 0.05 °/s.
+  Scalar restNoiseFloor = Scalar(0.05 * kRadPerDeg);
 
   void validate() const {
     checkPositive(tauAcc, "tauAcc", " s");
     checkPositive(tauAccRest, "tauAccRest", " s");
-    checkPositive(rateRef, "rateRef", " rad/s");
-    IMUJOINT_CHECK(std::isfinite(tauDrift) && tauDrift >= Scalar(0), "RobustEskfParams.tauDrift = ", tauDrift,
-                   " s, expected finite and >= 0 (0 turns the motion drift estimate off)");
+    IMUJOINT_CHECK(std::isfinite(referenceDamping) && referenceDamping > Scalar(0) && referenceDamping <= Scalar(1),
+                   "RobustEskfParams.referenceDamping = ", referenceDamping, ", expected in (0, 1]");
+    checkNonNegative(tauDrift, "tauDrift", " s (0 turns the motion drift estimate off)");
+    checkNonNegative(scaleTime, "scaleTime", " s (0 turns the scale estimate off)");
+    checkPositive(scaleRate, "scaleRate", " rad/s");
+    checkNonNegative(scaleLimit, "scaleLimit", "");
     checkPositive(restGyroThreshold, "restGyroThreshold", " rad/s");
     checkPositive(restAccThreshold, "restAccThreshold", " m/s^2");
-    IMUJOINT_CHECK(std::isfinite(restMinTime) && restMinTime >= Scalar(0), "RobustEskfParams.restMinTime = ",
-                   restMinTime, " s, expected finite and >= 0");
+    checkNonNegative(restMinTime, "restMinTime", " s");
     checkPositive(tauRest, "tauRest", " s");
-    checkPositive(tauBiasRest, "tauBiasRest", " s");
+    checkNonNegative(tauTremor, "tauTremor", " s (0 tests the raw samples)");
+    checkPositive(offsetSigma, "offsetSigma", " rad/s");
+    checkNonNegative(offsetRandomWalk, "offsetRandomWalk", " rad/s/sqrt(s)");
+    checkPositive(restNoiseFloor, "restNoiseFloor", " rad/s");
   }
 
 private:
   static void checkPositive(Scalar v, const char* name, const char* unit) {
     IMUJOINT_CHECK(std::isfinite(v) && v > Scalar(0), "RobustEskfParams.", name, " = ", v, unit,
                    ", expected finite and > 0");
+  }
+  static void checkNonNegative(Scalar v, const char* name, const char* unit) {
+    IMUJOINT_CHECK(std::isfinite(v) && v >= Scalar(0), "RobustEskfParams.", name, " = ", v, unit,
+                   ", expected finite and >= 0");
   }
 };
 
@@ -133,42 +155,54 @@ public:
   struct State {
     Quat<Scalar> qI = Quat<Scalar>::Identity();     ///< body -> quasi-inertial frame I
     Quat<Scalar> qE = Quat<Scalar>::Identity();     ///< I -> global: the tilt correction
-    Vec3<Scalar> stage1 = Vec3<Scalar>::Zero();     ///< gravity reference, first low-pass stage (in I), m/s²
-    Vec3<Scalar> stage2 = Vec3<Scalar>::Zero();     ///< second stage, m/s²
-    Vec3<Scalar> gravityI = Vec3<Scalar>::Zero();   ///< third stage: the gravity reference in I, m/s²
-    Scalar refVariance = Scalar(0);                 ///< Kalman variance of the reference (units of q0·s)
-    Mat3<Scalar> rot1 = Mat3<Scalar>::Identity();   ///< body -> I rotation matrix, first low-pass stage
-    Mat3<Scalar> rot2 = Mat3<Scalar>::Identity();   ///< second stage
-    Mat3<Scalar> rot3 = Mat3<Scalar>::Identity();   ///< third stage: the drift estimate's regressor
+    Vec3<Scalar> gravityI = Vec3<Scalar>::Zero();   ///< gravity reference in I (second-order low-pass), m/s²
+    Vec3<Scalar> gravityStep = Vec3<Scalar>::Zero();  ///< its change per sample (the section's 2nd state), m/s²
+    Mat3<Scalar> rot = Mat3<Scalar>::Identity();    ///< low-passed body -> I rotation: the offset's regressor
+    Mat3<Scalar> rotStep = Mat3<Scalar>::Zero();    ///< its change per sample
+    Mat3<Scalar> scaleReg[3] = {Mat3<Scalar>::Zero(), Mat3<Scalar>::Zero(), Mat3<Scalar>::Zero()};  ///< low-passed w_j·R_I, rad/s
+    Mat3<Scalar> scaleRegStep[3] = {Mat3<Scalar>::Zero(), Mat3<Scalar>::Zero(), Mat3<Scalar>::Zero()};
+    Scalar refVariance = Scalar(0);                 ///< Kalman variance of the reference (units of s)
+    Scalar refGain = Scalar(1);                     ///< the reference's gain in the last step
     Vec3<Scalar> gyroBias = Vec3<Scalar>::Zero();   ///< rad/s, offset measured at rest
+    Scalar offsetVariance = Scalar(0);              ///< (rad/s)², per axis, of gyroBias
     Vec3<Scalar> motionDrift = Vec3<Scalar>::Zero();  ///< rad/s, extra offset seen in motion
+    Mat3<Scalar> scale = Mat3<Scalar>::Zero();      ///< gyro scale/misalignment estimate: rate = (I + scale)(gyro - offset)
     Vec3<Scalar> prevInc = Vec3<Scalar>::Zero();    ///< previous strapdown increment, rad
-    Vec3<Scalar> restGyro = Vec3<Scalar>::Zero();   ///< low-passed gyro, rad/s
-    Vec3<Scalar> restAcc = Vec3<Scalar>::Zero();    ///< low-passed accelerometer, m/s²
+    Vec3<Scalar> gyroPre1 = Vec3<Scalar>::Zero(), gyroPre2 = Vec3<Scalar>::Zero();  ///< tremor pre-filter, rad/s
+    Vec3<Scalar> accPre1 = Vec3<Scalar>::Zero(), accPre2 = Vec3<Scalar>::Zero();    ///< tremor pre-filter, m/s²
+    Vec3<Scalar> restGyro = Vec3<Scalar>::Zero();   ///< low-passed (pre-filtered) gyro, rad/s
+    Vec3<Scalar> restAcc = Vec3<Scalar>::Zero();    ///< low-passed (pre-filtered) accelerometer, m/s²
+    Scalar gyroNoiseVar = Scalar(0);                ///< (rad/s)² per axis: raw gyro about its low-pass
+    Vec3<Scalar> stillSum = Vec3<Scalar>::Zero();   ///< sum of the raw gyro over the current still window, rad/s
+    Scalar stillCount = Scalar(0);                  ///< samples in it
     Scalar restTime = Scalar(0);                    ///< [s] time both deviations stayed below threshold
     Scalar motionTime = Scalar(0);                  ///< [s] time in motion (with a reference) since the last rest
-    Vec3<Scalar> angularVelocity = Vec3<Scalar>::Zero();  ///< rad/s, gyro minus the offset used in the last step
+    Vec3<Scalar> angularVelocity = Vec3<Scalar>::Zero();  ///< rad/s, the corrected rate integrated in the last step
     std::uint64_t skippedSamples = 0;               ///< unusable samples since construction / reset
     bool rest = false;
     bool initialised = false;
   };
+
+  /// Largest reference gain at which the second-order section runs (4·zeta²·k <= 0.2: well damped in
+  /// discrete time); above it (the start-up, no prior yet) the reference is a running mean.
+  static constexpr double kStartupGain = 0.05;
 
   /// ts: seconds between samples (finite, > 0). Checks params once and derives
   /// every coefficient from ts.
   RobustEskf(const Params& params, Scalar ts) : params_(params), ts_(ts) {
     params_.validate();
     detail::checkSampleTime(ts, "RobustEskf: sample time");
-    // Scalar Kalman filter of the reference: variance += q0·ts·(1 + |w|/rateRef) per sample, gain
-    // k = P/(P + r). Only the ratio r/q0 matters (q0 = 1): with a constant q the steady gain is
-    // k ≈ ts·sqrt(q0/(r·ts)), so r = tauStage²/ts makes each stage a first-order low-pass of time
-    // constant tauStage = tau/3 (the same in seconds at any sample rate).
-    const Scalar stageMotion = params_.tauAcc / Scalar(3);
-    const Scalar stageRest = params_.tauAccRest / Scalar(3);
-    rMotion_ = stageMotion * stageMotion / ts;
-    rRest_ = stageRest * stageRest / ts;
-    invRateRef_ = Scalar(1) / params_.rateRef;
+    // Scalar Kalman filter of the reference: variance += ts per sample, gain k = P/(P + r); the steady
+    // gain is k ≈ ts/tau for r = tau²/ts, i.e. a time constant of tau seconds at any sample rate.
+    rMotion_ = params_.tauAcc * params_.tauAcc / ts;
+    rRest_ = params_.tauAccRest * params_.tauAccRest / ts;
+    // second-order section with natural frequency wc = 2·zeta/tau (DC delay 2·zeta/wc = tau): per sample
+    // (wc·ts)² = (2·zeta·k)² and 2·zeta·wc·ts = 4·zeta²·k
+    fourZeta2_ = Scalar(4) * params_.referenceDamping * params_.referenceDamping;
     kRest_ = Scalar(1) - std::exp(-ts / params_.tauRest);
-    kBiasRest_ = Scalar(1) - std::exp(-ts / params_.tauBiasRest);
+    kTremor_ = params_.tauTremor > Scalar(0) ? Scalar(1) - std::exp(-ts / params_.tauTremor) : Scalar(1);
+    offsetProcess_ = params_.offsetRandomWalk * params_.offsetRandomWalk * ts;
+    scaleDen0_ = params_.scaleTime * params_.scaleRate * params_.scaleRate;
   }
 
   /// Construct from a sample rate in Hz (finite, > 0).
@@ -194,7 +228,6 @@ public:
       ++s.skippedSamples;
       return false;
     }
-    s.angularVelocity = gyro - gyroOffset();
     if (IMUJOINT_UNLIKELY(!s.initialised)) {
       initialise(gyro, acc);
       return true;
@@ -218,7 +251,9 @@ public:
   Vec3<Scalar> up() const { return orientation().conjugate() * Vec3<Scalar>::UnitZ(); }
   /// The gyro offset used now, rad/s, body frame: the rest estimate plus the drift seen in motion.
   Vec3<Scalar> gyroOffset() const { return state_.gyroBias + state_.motionDrift; }
-  /// Angular velocity of the last used sample, rad/s: the gyro minus the offset it was integrated with.
+  /// The gyro scale/misalignment estimate (symmetric): the rate used is (I + scale)(gyro - offset).
+  const Mat3<Scalar>& gyroScale() const { return state_.scale; }
+  /// Angular velocity of the last used sample, rad/s: the gyro corrected by offset and scale.
   Vec3<Scalar> angularVelocity() const { return state_.angularVelocity; }
   /// True once a usable sample has started the filter.
   bool initialised() const { return state_.initialised; }
@@ -235,28 +270,36 @@ private:
   /// One step of the design above on a usable sample of an initialised filter.
   void step(const Vec3<Scalar>& gyro, const Vec3<Scalar>& acc) {
     State& s = state_;
-    // 1. strapdown, body frame increment. The two-sample coning term θ_prev × θ / 12 is the second-order
-    // part of the rotation vector when the rate's axis changes within the sample (the Bortz equation with
-    // the rate linear between samples; no constant to tune). It matters at low rates and fast turns.
-    const Vec3<Scalar> rate = gyro - s.gyroBias - s.motionDrift;
+    // 1. strapdown with the corrected rate and the two-sample coning term θ_prev × θ / 12 (Bortz)
+    const Vec3<Scalar> unscaled = gyro - s.gyroBias - s.motionDrift;
+    const Vec3<Scalar> rate = unscaled + s.scale * unscaled;
+    s.angularVelocity = rate;
     const Vec3<Scalar> inc = rate * ts_;
     s.qI = s.qI * expQuaternion(inc + s.prevInc.cross(inc) / Scalar(12));
     s.prevInc = inc;
     detail::renormalise(s.qI);
 
-    // 2. gravity reference in I: Kalman gain from the gyro error model, three equal stages
-    s.refVariance += ts_ * (Scalar(1) + rate.norm() * invRateRef_);
+    // 2. gravity reference in I, and the same low-pass on the regressors of 4a/4b
+    s.refVariance += ts_;
     const Scalar k = s.refVariance / (s.refVariance + (s.rest ? rRest_ : rMotion_));
     s.refVariance *= Scalar(1) - k;
+    s.refGain = k;
     const Vec3<Scalar> accI = s.qI * acc;
-    s.stage1 += k * (accI - s.stage1);
-    s.stage2 += k * (s.stage1 - s.stage2);
-    s.gravityI += k * (s.stage2 - s.gravityI);
-    // the same three stages applied to the body -> I rotation: the regressor of the drift estimate (4a)
     const Mat3<Scalar> rotI = s.qI.toRotationMatrix();
-    s.rot1 += k * (rotI - s.rot1);
-    s.rot2 += k * (s.rot1 - s.rot2);
-    s.rot3 += k * (s.rot2 - s.rot3);
+    const bool learnScale = params_.scaleTime > Scalar(0);
+    if (k > Scalar(kStartupGain)) {
+      lowPassStartup(s.gravityI, s.gravityStep, accI, k);
+      lowPassStartup(s.rot, s.rotStep, rotI, k);
+      if (learnScale)
+        for (int j = 0; j < 3; ++j) lowPassStartup(s.scaleReg[j], s.scaleRegStep[j], Mat3<Scalar>(unscaled(j) * rotI), k);
+    } else {
+      const Scalar c2 = fourZeta2_ * k;  // 2·zeta·wc·ts
+      const Scalar c1 = c2 * k;          // (wc·ts)² = 4·zeta²·k²
+      lowPass2(s.gravityI, s.gravityStep, accI, c1, c2);
+      lowPass2(s.rot, s.rotStep, rotI, c1, c2);
+      if (learnScale)
+        for (int j = 0; j < 3; ++j) lowPass2(s.scaleReg[j], s.scaleRegStep[j], Mat3<Scalar>(unscaled(j) * rotI), c1, c2);
+    }
 
     // 3. tilt: turn q_E (about a horizontal axis) so that q_E * gravityI points up. (No reference at all,
     // e.g. free fall from the first sample on: gyro only.)
@@ -266,39 +309,95 @@ private:
       const Quat<Scalar> corr = detail::tiltToUp<Scalar>(up / upNorm);
       s.qE = corr * s.qE;
       detail::renormalise(s.qE);
-
-      // 4a. motion drift: the correction, seen as a missing body-frame rotation, integrated (the PI loop's
-      // I part). corr = [w, v], v = half the (global, horizontal) rotation vector; taken into I, then to the
-      // body frame with the low-passed rotation rot3: the reference saw the offset through that low-pass.
-      if (params_.tauDrift > Scalar(0) && !s.rest) {
-        const Vec3<Scalar> missing =
-            s.rot3.transpose() * (s.qE.conjugate() * Vec3<Scalar>(Scalar(2) * corr.x(), Scalar(2) * corr.y(), Scalar(0)));
-        // Integral time: the drift is released at rest, so at the start of motion it knows nothing and
-        // averages the corrections seen so far (1/t, the Kalman gain for a constant without a prior), up to a
-        // memory of tauDrift (the offset wanders). Never shorter than the reference's own time constant
-        // tauAcc: the loop compares the gyro with that reference, and a faster integral would underdamp it
-        // (damping ½·sqrt(T/tauAcc) >= ½).
-        if (s.motionTime < params_.tauDrift) s.motionTime += ts_;  // (capped: no float stall in long runs)
-        const Scalar integralTime = std::min(params_.tauDrift, std::max(params_.tauAcc, s.motionTime));
-        s.motionDrift -= missing / integralTime;
+      // 4. the correction is a rotation the gyro failed to make: corr = [w, v], v = half the (global,
+      // horizontal) rotation vector; taken into I. Learnt only once the reference has settled.
+      if (!s.rest && k <= Scalar(kStartupGain)) {
+        const Vec3<Scalar> missingI =
+            s.qE.conjugate() * Vec3<Scalar>(Scalar(2) * corr.x(), Scalar(2) * corr.y(), Scalar(0));
+        if (params_.tauDrift > Scalar(0)) {
+          // 4a. integral time: the drift is released at rest, so at the start of motion it knows nothing and
+          // averages the corrections seen so far (1/t), up to a memory of tauDrift; never shorter than the
+          // reference's own delay tauAcc (the loop would ring).
+          if (s.motionTime < params_.tauDrift) s.motionTime += ts_;  // (capped: no float stall in long runs)
+          const Scalar integralTime = std::min(params_.tauDrift, std::max(params_.tauAcc, s.motionTime));
+          s.motionDrift -= s.rot.transpose() * missingI / integralTime;
+        }
+        if (learnScale) {
+          // 4b. normalised LMS on the symmetric scale/misalignment matrix: the body-frame rate error
+          // scale·w turns I by R_I·scale·w, seen through the low-pass: regressor column j = LP(w_j R_I).
+          Mat3<Scalar> step;
+          Scalar power = Scalar(0);
+          for (int j = 0; j < 3; ++j) {
+            step.col(j) = s.scaleReg[j].transpose() * missingI;
+            power += s.scaleReg[j].squaredNorm();
+          }
+          step /= scaleDen0_ + params_.scaleTime * power / Scalar(3);
+          s.scale += (step + step.transpose()) / Scalar(2);
+          s.scale = s.scale.cwiseMax(-params_.scaleLimit).cwiseMin(params_.scaleLimit);
+        }
       }
     }
 
-    // 4b. rest detection; at rest the low-passed gyro is the offset
-    s.restGyro += kRest_ * (gyro - s.restGyro);
-    s.restAcc += kRest_ * (acc - s.restAcc);
-    const Scalar gThr = params_.restGyroThreshold, aThr = params_.restAccThreshold;
-    // still: every sample close to the low-pass, and the low-passed gyro itself small (a gyro at rest reads
-    // only its offset; without this a constant turn would pass for rest and be learnt as offset)
-    const bool still = (gyro - s.restGyro).squaredNorm() < gThr * gThr && s.restGyro.squaredNorm() < gThr * gThr &&
-                       (acc - s.restAcc).squaredNorm() < aThr * aThr;
-    s.restTime = still ? s.restTime + ts_ : Scalar(0);
-    s.rest = s.restTime >= params_.restMinTime;
-    if (s.rest) {
-      s.motionTime = Scalar(0);
-      s.gyroBias += kBiasRest_ * (s.restGyro - s.gyroBias);
-      s.motionDrift *= Scalar(1) - kBiasRest_;
+    // 5. rest detection on tremor-filtered signals; at rest the gyro measures the offset
+    const Vec3<Scalar>* g = &gyro;
+    const Vec3<Scalar>* a = &acc;
+    if (params_.tauTremor > Scalar(0)) {
+      s.gyroPre1 += kTremor_ * (gyro - s.gyroPre1);
+      s.gyroPre2 += kTremor_ * (s.gyroPre1 - s.gyroPre2);
+      s.accPre1 += kTremor_ * (acc - s.accPre1);
+      s.accPre2 += kTremor_ * (s.accPre1 - s.accPre2);
+      g = &s.gyroPre2;
+      a = &s.accPre2;
     }
+    s.restGyro += kRest_ * (*g - s.restGyro);
+    s.restAcc += kRest_ * (*a - s.restAcc);
+    s.gyroNoiseVar += kRest_ * ((gyro - s.restGyro).squaredNorm() / Scalar(3) - s.gyroNoiseVar);
+    const Scalar gThr = params_.restGyroThreshold, aThr = params_.restAccThreshold;
+    // still: the filtered samples close to their low-pass, and the low-passed gyro close to the offset estimate
+    // (a gyro at rest reads only its offset; without this a steady turn would pass for rest), the threshold
+    // widened by twice the offset's uncertainty (at the start the offset is not known yet)
+    const Scalar offsetThr = gThr + Scalar(2) * std::sqrt(Scalar(3) * s.offsetVariance);
+    const bool still = (*g - s.restGyro).squaredNorm() < gThr * gThr &&
+                       (s.restGyro - gyroOffset()).squaredNorm() < offsetThr * offsetThr &&
+                       (*a - s.restAcc).squaredNorm() < aThr * aThr;
+    s.restTime = still ? s.restTime + ts_ : Scalar(0);
+    if (still) {
+      s.stillSum += gyro;
+      s.stillCount += Scalar(1);
+    } else {
+      s.stillSum.setZero();
+      s.stillCount = Scalar(0);
+    }
+    const bool wasRest = s.rest;
+    s.rest = s.restTime >= params_.restMinTime && s.stillCount > Scalar(0);
+    s.offsetVariance += offsetProcess_;
+    if (s.rest) {
+      // the drift seen in motion is folded into the offset, which the rest measures as a whole
+      s.motionTime = Scalar(0);
+      s.gyroBias += s.motionDrift;
+      s.motionDrift.setZero();
+      // scalar Kalman update per axis; measurement noise: the gyro's variance at rest (white equivalent),
+      // for the first rest sample the mean of the still window (its variance / count)
+      const Scalar noise = std::max(s.gyroNoiseVar, params_.restNoiseFloor * params_.restNoiseFloor);
+      const Vec3<Scalar> y = wasRest ? gyro : Vec3<Scalar>(s.stillSum / s.stillCount);
+      const Scalar r = wasRest ? noise : noise / s.stillCount;
+      const Scalar gain = s.offsetVariance / (s.offsetVariance + r);
+      s.gyroBias += gain * (y - s.gyroBias);
+      s.offsetVariance *= Scalar(1) - gain;
+    }
+  }
+
+  /// Start-up of a low-pass: a running mean (first order, gain k), no rate state.
+  template <class T>
+  static void lowPassStartup(T& value, T& stepState, const T& input, Scalar k) {
+    value += k * (input - value);
+    stepState.setZero();
+  }
+  /// One step of the second-order section: step += c1·(input - value) - c2·step, value += step.
+  template <class T>
+  static void lowPass2(T& value, T& stepState, const T& input, Scalar c1, Scalar c2) {
+    stepState += c1 * (input - value) - c2 * stepState;
+    value += stepState;
   }
 
   void initialise(const Vec3<Scalar>& gyro, const Vec3<Scalar>& acc) {
@@ -308,17 +407,22 @@ private:
     s.skippedSamples = skipped;
     const Scalar n = acc.norm();
     s.qI = n > Scalar(0) ? detail::tiltToUp<Scalar>(acc / n) : Quat<Scalar>::Identity();
-    s.stage1 = s.stage2 = s.gravityI = s.qI * acc;
-    s.rot1 = s.rot2 = s.rot3 = s.qI.toRotationMatrix();
+    s.gravityI = s.qI * acc;
+    s.rot = s.qI.toRotationMatrix();
     s.refVariance = Scalar(1e6) * ts_;  // no prior: the first samples set the reference
-    s.restGyro = gyro;
-    s.restAcc = acc;
+    s.refGain = Scalar(1);
+    s.gyroPre1 = s.gyroPre2 = s.restGyro = gyro;
+    s.accPre1 = s.accPre2 = s.restAcc = acc;
+    s.offsetVariance = params_.offsetSigma * params_.offsetSigma;
+    // the gyro noise at rest is not known yet: start from the largest deviation rest allows
+    s.gyroNoiseVar = params_.restGyroThreshold * params_.restGyroThreshold;
+    s.angularVelocity = gyro;
     s.initialised = true;
   }
 
   Params params_;
   Scalar ts_;
-  Scalar rMotion_{}, rRest_{}, invRateRef_{}, kRest_{}, kBiasRest_{};
+  Scalar rMotion_{}, rRest_{}, fourZeta2_{}, kRest_{}, kTremor_{}, offsetProcess_{}, scaleDen0_{};
   State state_;
 };
 

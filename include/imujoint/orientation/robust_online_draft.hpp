@@ -15,7 +15,7 @@
 #include <cmath>
 
 #include "imujoint/core/checks.hpp"
-#include "imujoint/core/robust_eskf.hpp"
+#include "imujoint/orientation/robust_eskf.hpp"
 #include "imujoint/core/rotation.hpp"
 #include "imujoint/core/types.hpp"
 
