@@ -173,8 +173,8 @@ TEST_CASE("RobustEskfParams: a negative value is rejected") {
 
 TEST_CASE("RobustEskfParams: zero where a positive value is needed is rejected") {
   RobustEskfParams<float> p;
-  p.rateRef = 0;
-  CHECK_THROWS_WITH_AS(RobustEskf<float>(p, 0.01f), doctest::Contains("RobustEskfParams.rateRef = 0 rad/s, expected finite and > 0"),
+  p.scaleRate = 0;
+  CHECK_THROWS_WITH_AS(RobustEskf<float>(p, 0.01f), doctest::Contains("RobustEskfParams.scaleRate = 0 rad/s, expected finite and > 0"),
                        imujoint::Error);
 }
 
@@ -237,7 +237,9 @@ TEST_CASE_TEMPLATE("coning motion: the strapdown error falls at least like Ts^3 
 namespace {
 /// q(t) = Ry(30°)·Rx(w t): a steady turn at w about body x, which points along (cos30°, 0, -sin30°) in the
 /// global frame; body y and z turn about it. Gyro offset (0.5, 0.3, -0.4) °/s, never seen at rest (there is
-/// no rest). Returns the largest tilt error (deg) over the last `tail` seconds; `bias` gets the offset estimate.
+/// no rest). Returns the largest tilt error (deg) over the last `tail` seconds; `bias` gets the error of the
+/// corrected rate at the end (offset and scale together: in a steady turn about one axis an offset along it
+/// and a scale error of that axis give the same rate error, so only their sum is observable).
 template <class S>
 double steadyTurn(double wDegPerS, double seconds, double tail, Eigen::Vector3d& bias, bool& rest) {
   const double ts = 0.005, w = wDegPerS * kRadPerDeg;
@@ -251,7 +253,7 @@ double steadyTurn(double wDegPerS, double seconds, double tail, Eigen::Vector3d&
     f.update((Eigen::Vector3d(w, 0, 0) + offset).cast<S>(), gravityReading(q).cast<S>());
     if (i * ts >= seconds - tail) worst = std::max(worst, angleDeg(f.up(), upInBody(q)));
   }
-  bias = f.gyroOffset().template cast<double>() - offset;  // the error of the estimate
+  bias = f.angularVelocity().template cast<double>() - Eigen::Vector3d(w, 0, 0);  // the error of the corrected rate
   rest = f.rest();
   return worst;
 }

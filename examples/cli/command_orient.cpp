@@ -1,4 +1,4 @@
-// imujoint orient --input F [--method robust|imufilter|sora] [--rate HZ] --out F
+// imujoint orient --input F [--method robust|offline|imufilter|sora] [--rate HZ] --out F
 // Orientation (body -> global, z up) and the up axis in the body frame for each
 // row of a CSV naming t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z (rad/s, m/s²).
 #include <algorithm>
@@ -10,6 +10,7 @@
 
 #include <imujoint/io/orient_csv.hpp>
 #include <imujoint/orientation/error_state_kalman.hpp>
+#include <imujoint/orientation/offline_smoother.hpp>
 #include <imujoint/orientation/sora_integrator.hpp>
 #include <imujoint/signal/sample_rate.hpp>
 
@@ -30,11 +31,12 @@ struct OrientOptions {
 
 void addOrientCommand(CLI::App& app) {
   auto options = std::make_shared<OrientOptions>();
-  CLI::App* cmd = app.add_subcommand("orient", "orientation and up axis per sample (robust, imufilter or sora)");
+  CLI::App* cmd = app.add_subcommand("orient", "orientation and up axis per sample (robust, offline, imufilter or sora)");
   cmd->add_option("--input", options->input, "CSV with t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z (rad/s, m/s^2)")
       ->required();
-  cmd->add_option("--method", options->method, "robust (default), imufilter (MATLAB defaults) or sora (gyro only)")
-      ->check(CLI::IsMember({"robust", "imufilter", "sora"}));
+  cmd->add_option("--method", options->method, "robust (default, online), offline (smoother over the whole recording), imufilter (MATLAB defaults) "
+                  "or sora (gyro only)")
+      ->check(CLI::IsMember({"robust", "offline", "imufilter", "sora"}));
   CLI::Option* rateOption =
       cmd->add_option("--rate", options->rate, "sample rate in Hz (default: from the median step of t_s)");
   cmd->add_option("--out", options->out, "output CSV: t_s,qw,qx,qy,qz,up_x,up_y,up_z")->required();
@@ -51,6 +53,10 @@ void addOrientCommand(CLI::App& app) {
     Samples3<double> up(n, 3);
     if (o.method == "sora") {  // pure gyro integration (SORA, eqs. 5-7) from the first accelerometer tilt
       auto out = SoraIntegratord(ts).batch(in.gyro, in.acc);
+      quats = std::move(out.quaternions);
+      up = std::move(out.up);
+    } else if (o.method == "offline") {  // forward and backward robust passes fused, zero-phase reference
+      auto out = OfflineSmootherd(OfflineSmootherd::Params{}, ts).smooth(in.gyro, in.acc);
       quats = std::move(out.quaternions);
       up = std::move(out.up);
     } else {

@@ -28,7 +28,7 @@
 ///     b. the gyro's scale/misalignment (symmetric 3×3, normalised LMS): a scale
 ///        error drifts I in proportion to the turn rate, which the offset cannot
 ///        describe (fast turns: 0.2-0.5 % of 400 °/s is 1-2 °/s).
-///  5. Rest: gyro and accelerometer, pre-filtered against hand tremor (4-12 Hz),
+///  5. Rest: gyro (pre-filtered against hand tremor, 4-12 Hz) and accelerometer
 ///     close to their 0.5 s low-pass and the low-passed gyro close to the offset
 ///     estimate, for restMinTime. At rest a scalar Kalman filter measures the
 ///     offset with the gyro's own noise variance (measured at rest): the mean of
@@ -94,17 +94,17 @@ struct RobustEskfParams {
   /// [-] largest magnitude of each element of the scale/misalignment estimate. Default 0.02 (2 %).
   Scalar scaleLimit = Scalar(0.02);
   /// [rad/s] rest: largest deviation of the (tremor-filtered) gyro from its low-pass, and of the
-  /// low-passed gyro from the offset estimate (widened by twice the estimate's uncertainty). Default 2 °/s.
+  /// low-passed gyro from the offset estimate (widened by the estimate's standard deviation). Default 2 °/s.
   Scalar restGyroThreshold = Scalar(2 * kRadPerDeg);
-  /// [m/s²] rest: largest deviation of the (tremor-filtered) accelerometer from its low-pass. Default 0.5.
+  /// [m/s²] rest: largest deviation of an accelerometer sample from its low-pass. Default 0.5.
   Scalar restAccThreshold = Scalar(0.5);
   /// [s] time both deviations must stay below threshold before rest is declared. Default 1.5.
   Scalar restMinTime = Scalar(1.5);
   /// [s] time constant of the gyro/accelerometer low-pass used for rest detection. Default 0.5.
   Scalar tauRest = Scalar(0.5);
-  /// [s] time constant of the two first-order stages that remove hand tremor (physiological tremor is
-  /// 4-12 Hz; two stages of 0.08 s attenuate 8 Hz 17-fold) before the rest tests; 0 tests the raw
-  /// samples. Default 0.08.
+  /// [s] time constant of the two first-order stages that remove hand tremor from the gyro (physiological
+  /// tremor is 4-12 Hz; two stages of 0.08 s attenuate 8 Hz 17-fold) before its rest tests; 0 tests the
+  /// raw samples. Default 0.08.
   Scalar tauTremor = Scalar(0.08);
   /// [rad/s] prior standard deviation of the gyro offset per axis (an uncompensated MEMS gyro).
   /// Default 1 °/s.
@@ -120,15 +120,15 @@ struct RobustEskfParams {
     checkPositive(tauAccRest, "tauAccRest", " s");
     IMUJOINT_CHECK(std::isfinite(referenceDamping) && referenceDamping > Scalar(0) && referenceDamping <= Scalar(1),
                    "RobustEskfParams.referenceDamping = ", referenceDamping, ", expected in (0, 1]");
-    checkNonNegative(tauDrift, "tauDrift", " s (0 turns the motion drift estimate off)");
-    checkNonNegative(scaleTime, "scaleTime", " s (0 turns the scale estimate off)");
+    checkNonNegative(tauDrift, "tauDrift", " s");
+    checkNonNegative(scaleTime, "scaleTime", " s");
     checkPositive(scaleRate, "scaleRate", " rad/s");
     checkNonNegative(scaleLimit, "scaleLimit", "");
     checkPositive(restGyroThreshold, "restGyroThreshold", " rad/s");
     checkPositive(restAccThreshold, "restAccThreshold", " m/s^2");
     checkNonNegative(restMinTime, "restMinTime", " s");
     checkPositive(tauRest, "tauRest", " s");
-    checkNonNegative(tauTremor, "tauTremor", " s (0 tests the raw samples)");
+    checkNonNegative(tauTremor, "tauTremor", " s");
     checkPositive(offsetSigma, "offsetSigma", " rad/s");
     checkNonNegative(offsetRandomWalk, "offsetRandomWalk", " rad/s/sqrt(s)");
     checkPositive(restNoiseFloor, "restNoiseFloor", " rad/s");
@@ -169,9 +169,8 @@ public:
     Mat3<Scalar> scale = Mat3<Scalar>::Zero();      ///< gyro scale/misalignment estimate: rate = (I + scale)(gyro - offset)
     Vec3<Scalar> prevInc = Vec3<Scalar>::Zero();    ///< previous strapdown increment, rad
     Vec3<Scalar> gyroPre1 = Vec3<Scalar>::Zero(), gyroPre2 = Vec3<Scalar>::Zero();  ///< tremor pre-filter, rad/s
-    Vec3<Scalar> accPre1 = Vec3<Scalar>::Zero(), accPre2 = Vec3<Scalar>::Zero();    ///< tremor pre-filter, m/s²
     Vec3<Scalar> restGyro = Vec3<Scalar>::Zero();   ///< low-passed (pre-filtered) gyro, rad/s
-    Vec3<Scalar> restAcc = Vec3<Scalar>::Zero();    ///< low-passed (pre-filtered) accelerometer, m/s²
+    Vec3<Scalar> restAcc = Vec3<Scalar>::Zero();    ///< low-passed accelerometer, m/s²
     Scalar gyroNoiseVar = Scalar(0);                ///< (rad/s)² per axis: raw gyro about its low-pass
     Vec3<Scalar> stillSum = Vec3<Scalar>::Zero();   ///< sum of the raw gyro over the current still window, rad/s
     Scalar stillCount = Scalar(0);                  ///< samples in it
@@ -301,11 +300,12 @@ private:
         for (int j = 0; j < 3; ++j) lowPass2(s.scaleReg[j], s.scaleRegStep[j], Mat3<Scalar>(unscaled(j) * rotI), c1, c2);
     }
 
-    // 3. tilt: turn q_E (about a horizontal axis) so that q_E * gravityI points up. (No reference at all,
-    // e.g. free fall from the first sample on: gyro only.)
+    // 3. tilt: turn q_E (about a horizontal axis) so that q_E * gravityI points up. The reference can only be
+    // gravity while its magnitude is near g; below g/2 a transient dominates it (free fall, or the
+    // second-order section's overshoot after one), and the gyro alone carries the orientation.
     const Vec3<Scalar> up = s.qE * s.gravityI;
     const Scalar upNorm = up.norm();
-    if (upNorm > Scalar(1e-3)) {
+    if (upNorm > Scalar(0.5 * kGravity)) {
       const Quat<Scalar> corr = detail::tiltToUp<Scalar>(up / upNorm);
       s.qE = corr * s.qE;
       detail::renormalise(s.qE);
@@ -339,15 +339,14 @@ private:
     }
 
     // 5. rest detection on tremor-filtered signals; at rest the gyro measures the offset
+    // (only the gyro: tremor is 1-5 °/s against a 2 °/s threshold, but its acceleration is well below
+    // restAccThreshold, and the raw accelerometer sees the onset of a movement at once)
     const Vec3<Scalar>* g = &gyro;
     const Vec3<Scalar>* a = &acc;
     if (params_.tauTremor > Scalar(0)) {
       s.gyroPre1 += kTremor_ * (gyro - s.gyroPre1);
       s.gyroPre2 += kTremor_ * (s.gyroPre1 - s.gyroPre2);
-      s.accPre1 += kTremor_ * (acc - s.accPre1);
-      s.accPre2 += kTremor_ * (s.accPre1 - s.accPre2);
       g = &s.gyroPre2;
-      a = &s.accPre2;
     }
     s.restGyro += kRest_ * (*g - s.restGyro);
     s.restAcc += kRest_ * (*a - s.restAcc);
@@ -355,8 +354,9 @@ private:
     const Scalar gThr = params_.restGyroThreshold, aThr = params_.restAccThreshold;
     // still: the filtered samples close to their low-pass, and the low-passed gyro close to the offset estimate
     // (a gyro at rest reads only its offset; without this a steady turn would pass for rest), the threshold
-    // widened by twice the offset's uncertainty (at the start the offset is not known yet)
-    const Scalar offsetThr = gThr + Scalar(2) * std::sqrt(Scalar(3) * s.offsetVariance);
+    // widened by the offset's uncertainty (its standard deviation in magnitude; at the start the offset is not
+    // known yet)
+    const Scalar offsetThr = gThr + std::sqrt(Scalar(3) * s.offsetVariance);
     const bool still = (*g - s.restGyro).squaredNorm() < gThr * gThr &&
                        (s.restGyro - gyroOffset()).squaredNorm() < offsetThr * offsetThr &&
                        (*a - s.restAcc).squaredNorm() < aThr * aThr;
@@ -412,7 +412,7 @@ private:
     s.refVariance = Scalar(1e6) * ts_;  // no prior: the first samples set the reference
     s.refGain = Scalar(1);
     s.gyroPre1 = s.gyroPre2 = s.restGyro = gyro;
-    s.accPre1 = s.accPre2 = s.restAcc = acc;
+    s.restAcc = acc;
     s.offsetVariance = params_.offsetSigma * params_.offsetSigma;
     // the gyro noise at rest is not known yet: start from the largest deviation rest allows
     s.gyroNoiseVar = params_.restGyroThreshold * params_.restGyroThreshold;
