@@ -17,3 +17,8 @@ imujoint_strict_warnings(research_orient)
 add_executable(research_handheld research/research_handheld.cpp)
 target_link_libraries(research_handheld PRIVATE imujoint::imujoint)
 imujoint_strict_warnings(research_handheld)
+
+# handheld_scenario [SEEDS]: online and offline on simulated hand-held recordings (docs/robust-eskf.md).
+add_executable(handheld_scenario handheld_scenario.cpp)
+target_link_libraries(handheld_scenario PRIVATE imujoint::imujoint)
+imujoint_strict_warnings(handheld_scenario)

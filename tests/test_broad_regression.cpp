@@ -1,6 +1,6 @@
 // Regression on real data: a 70 s slice of BROAD trial 16 (undisturbed fast
 // translation; Laidig et al., Data 2021, 6(7):72, CC BY 4.0; tests/data/README.md).
-// Both modes of ErrorStateKalman run on it; the inclination RMSE (BROAD metric:
+// Both modes of ErrorStateKalman and the offline smoother run on it; the inclination RMSE (BROAD metric:
 // angle between estimated and optical up axis in the body frame, over
 // movement == 1 samples with a finite optical quaternion) must stay below a
 // bound derived from the measured figure and its run-to-run spread.
@@ -17,9 +17,14 @@
 // Measured (deg):                      best    worst   -> bound
 //   imufilter (MATLAB defaults)        18.57   18.72   -> 18.72 + 0.15 = 18.87
 //     (float and double agree to 2e-4 deg; the spread is the start offset)
-//   robust                             0.496   0.650   -> 0.650 + 0.154 = 0.804
-//     (robust_eskf.hpp as of commit 6c45c3b)
+//   robust (online, issue 11 design)   0.5153  0.5205  -> 0.5205 + 0.0052 = 0.526
+//     (the rest offset is now a Kalman estimate: the start offset hardly matters any more;
+//      the previous design spread 0.496-0.650)
+//   offline smoother                   0.6589  0.6604  -> 0.6604 + 0.0015 = 0.662
+//     (worse than online on this slice: it ends in motion, so the backward pass starts without
+//      a rest and its offset is the prior; on the whole trial 16 offline is 0.43, online 0.47)
 #include <imujoint/orientation/error_state_kalman.hpp>
+#include <imujoint/orientation/offline_smoother.hpp>
 #include <imujoint/io/orient_csv.hpp>
 
 #include <algorithm>
@@ -33,7 +38,8 @@ namespace {
 
 const std::string kSlice = std::string(IMUJOINT_TEST_DATA_DIR) + "/broad_16_fast_translation_slice.csv";
 constexpr double kImufilterBound = 18.87;
-constexpr double kRobustBound = 0.804;
+constexpr double kRobustBound = 0.526;
+constexpr double kOfflineBound = 0.662;
 
 struct Trial {
   io::OrientInput in;
@@ -46,14 +52,23 @@ const Trial& trial() {
   return t;
 }
 
+enum class Method { Imufilter, Robust, Offline };
+
 template <class S>
-double inclinationRmse(EskfMode mode, Eigen::Index start) {
+double inclinationRmse(Method method, Eigen::Index start) {
   const Trial& t = trial();
   const Eigen::Index n = t.in.gyro.rows() - start;
-  ErrorStateKalmanParams<S> p;
-  p.mode = mode;
-  ErrorStateKalman<S> f(p, S(1.0 / 285.714286));
-  const auto out = f.batch(t.in.gyro.bottomRows(n).template cast<S>(), t.in.acc.bottomRows(n).template cast<S>());
+  const S ts = S(1.0 / 285.714286);
+  OrientationBatch<S> out;
+  if (method == Method::Offline) {
+    out = OfflineSmoother<S>(OfflineSmootherParams<S>{}, ts)
+              .smooth(t.in.gyro.bottomRows(n).template cast<S>(), t.in.acc.bottomRows(n).template cast<S>());
+  } else {
+    ErrorStateKalmanParams<S> p;
+    p.mode = method == Method::Imufilter ? EskfMode::Imufilter : EskfMode::Robust;
+    ErrorStateKalman<S> f(p, ts);
+    out = f.batch(t.in.gyro.bottomRows(n).template cast<S>(), t.in.acc.bottomRows(n).template cast<S>());
+  }
   double sum = 0;
   long count = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -70,7 +85,7 @@ double inclinationRmse(EskfMode mode, Eigen::Index start) {
   return std::sqrt(sum / double(count)) * kDegPerRad;
 }
 
-void checkMode(EskfMode mode, double bound) {
+void checkMode(Method mode, double bound) {
   const double rate = 285.714286;
   double best = 1e9, worst = 0;
   for (int offsetSeconds : {0, 2, 4, 6, 8}) {
@@ -96,9 +111,13 @@ TEST_CASE("BROAD slice: the data is what the test expects") {
 }
 
 TEST_CASE("BROAD slice: imufilter mode inclination RMSE within its derived bound") {
-  checkMode(EskfMode::Imufilter, kImufilterBound);
+  checkMode(Method::Imufilter, kImufilterBound);
 }
 
-TEST_CASE("BROAD slice: robust mode inclination RMSE within its derived bound") {
-  checkMode(EskfMode::Robust, kRobustBound);
+TEST_CASE("BROAD slice: robust (online) mode inclination RMSE within its derived bound") {
+  checkMode(Method::Robust, kRobustBound);
+}
+
+TEST_CASE("BROAD slice: offline smoother inclination RMSE within its derived bound") {
+  checkMode(Method::Offline, kOfflineBound);
 }

@@ -1,0 +1,141 @@
+// OfflineSmoother (orientation/offline_smoother.hpp) and the online RobustEskf on the hand-held
+// scenario (sim/handheld_scenario.hpp), random input, and the API checks.
+#include <imujoint/orientation/offline_smoother.hpp>
+#include <imujoint/orientation/robust_eskf.hpp>
+#include <imujoint/sim/handheld_scenario.hpp>
+#include <imujoint/sim/random.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "support.hpp"
+
+using namespace imujoint;
+
+namespace {
+
+double errDeg(const Vec3<double>& a, const Vec3<double>& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * kDegPerRad;
+}
+
+struct HandheldErrors {
+  double restAfter5 = 0;   ///< online, initial rest from 5 s on
+  double onlineAll = 0;    ///< online, from 0.25 s on
+  double onlineHolds = 0;  ///< online, at the holds
+  double offlineHolds = 0;
+  double offsetExcess = 0;  ///< largest |offset error| / (3 sigma of the filter's own variance) at the end of the rest
+};
+
+HandheldErrors handheld(std::uint64_t seed) {
+  const sim::HandheldRecording r = sim::simulateHandheld(sim::HandheldParams{}, seed);
+  RobustEskfd f(RobustEskfd::Params{}, r.sampleTime);
+  HandheldErrors e;
+  for (Eigen::Index i = 0; i < r.time.size(); ++i) {
+    f.update(r.gyro.row(i).transpose(), r.acc.row(i).transpose());
+    const double err = errDeg(f.up(), r.up(i));
+    const int hold = r.hold[std::size_t(i)];
+    if (r.time(i) >= 0.25) e.onlineAll = std::max(e.onlineAll, err);
+    if (hold == 0 && r.time(i) >= 5) e.restAfter5 = std::max(e.restAfter5, err);
+    if (hold > 0) e.onlineHolds = std::max(e.onlineHolds, err);
+    if (hold == 0 && i + 1 < r.time.size() && r.hold[std::size_t(i + 1)] != 0) {
+      const Vec3<double> d = f.gyroOffset() - r.gyroOffset;
+      e.offsetExcess = d.cwiseAbs().maxCoeff() / (3 * std::sqrt(f.state().offsetVariance));
+    }
+  }
+  const auto off = OfflineSmootherd(OfflineSmootherd::Params{}, r.sampleTime).smooth(r.gyro, r.acc);
+  for (Eigen::Index i = 0; i < r.time.size(); ++i)
+    if (r.hold[std::size_t(i)] > 0) e.offlineHolds = std::max(e.offlineHolds, errDeg(off.up.row(i).transpose(), r.up(i)));
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("hand-held scenario: at rest in the hand the offset is learnt and the tilt is within 0.3 deg after 5 s") {
+  // Issue 11: start at rest held by hand (tremor 1-5 °/s, sway), offset 0.5-1 °/s per axis. The rest detector
+  // must see the hand's rest despite the tremor (pre-filtered gyro) and learn the offset at once. Bounds: the
+  // issue's 0.3°; the offset error at the end of the rest within three standard deviations of the filter's
+  // own offset variance (a consistency check against the simulator's true offset).
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    CAPTURE(seed);
+    const HandheldErrors e = handheld(seed);
+    CHECK(e.restAfter5 <= 0.3);
+    CHECK(e.offsetExcess <= 1.0);
+  }
+}
+
+TEST_CASE("hand-held scenario: issue 11's bounds at the holds (open: not met yet)" * doctest::may_fail()) {
+  // Online <= 1° from 0.25 s on (the first samples carry the single-sample tilt of a trembling hand),
+  // <= 0.3° at every hold, offline <= 0.2° at every hold. Not met by this revision (docs/robust-eskf.md,
+  // "Hand-held scenario"): short holds end before rest is declared, so the movement's residual stays.
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    CAPTURE(seed);
+    const HandheldErrors e = handheld(seed);
+    CHECK(e.onlineAll <= 1.0);
+    CHECK(e.onlineHolds <= 0.3);
+    CHECK(e.offlineHolds <= 0.2);
+  }
+}
+
+TEST_CASE_TEMPLATE("OfflineSmoother: stationary and tilted, the up axis is the accelerometer's", S, float, double) {
+  // Tilted 35° about x, offset (0.5, -0.8, 1.2) °/s, noise 0.1 °/s and 0.02 m/s² at 100 Hz for 30 s: every sample
+  // at rest, so the offset is measured by both passes; the bound: the accelerometer noise averaged over the
+  // reference (1 s at rest, ~100 samples) gives 0.02/sqrt(100)/9.81 rad = 0.001°; 0.05° leaves room for the
+  // start-up and float.
+  const double ts = 0.01;
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(35 * kRadPerDeg, Eigen::Vector3d::UnitX()));
+  const Eigen::Vector3d up = q.conjugate() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d offset = Eigen::Vector3d(0.5, -0.8, 1.2) * kRadPerDeg;
+  sim::Random rnd(7, 1);
+  const int n = 3000;
+  Samples3<S> gyro(n, 3), acc(n, 3);
+  for (int i = 0; i < n; ++i) {
+    gyro.row(i) = (offset + 0.1 * kRadPerDeg * rnd.normal3()).transpose().template cast<S>();
+    acc.row(i) = (kGravity * up + 0.02 * rnd.normal3()).transpose().template cast<S>();
+  }
+  const auto out = OfflineSmoother<S>(OfflineSmootherParams<S>{}, S(ts)).smooth(gyro, acc);
+  double worst = 0;
+  for (int i = 0; i < n; ++i) worst = std::max(worst, errDeg(out.up.row(i).transpose().template cast<double>(), up));
+  CHECK(worst <= 0.05);
+}
+
+TEST_CASE_TEMPLATE("random input: online and offline stay finite", S, float, double) {
+  // White gyro noise up to 20 rad/s and accelerometer noise up to 50 m/s² around gravity, plus a NaN and an
+  // out-of-range sample: every output row finite (the two bad rows are skipped: NaN rows offline).
+  sim::Random rnd(11, 2);
+  const int n = 20000;
+  Samples3<S> gyro(n, 3), acc(n, 3);
+  for (int i = 0; i < n; ++i) {
+    gyro.row(i) = (rnd.uniform(0, 20) * rnd.normal3()).transpose().template cast<S>();
+    acc.row(i) = (Eigen::Vector3d(0, 0, kGravity) + rnd.uniform(0, 50) * rnd.normal3()).transpose().template cast<S>();
+  }
+  gyro(100, 1) = std::numeric_limits<S>::quiet_NaN();
+  acc(200, 2) = S(1e30);
+  RobustEskf<S> f(RobustEskfParams<S>{}, S(0.005));
+  const auto on = f.batch(gyro, acc);
+  const auto off = OfflineSmoother<S>(OfflineSmootherParams<S>{}, S(0.005)).smooth(gyro, acc);
+  CHECK(f.skippedSamples() == 2);
+  for (int i = 0; i < n; ++i) {
+    CAPTURE(i);
+    REQUIRE(on.up.row(i).allFinite());
+    if (i == 100 || i == 200) {
+      CHECK_FALSE(off.valid(i));
+    } else {
+      REQUIRE(off.up.row(i).allFinite());
+      CHECK(off.up.row(i).template cast<double>().norm() == doctest::Approx(1.0).epsilon(1e-4));
+    }
+  }
+  CHECK(f.gyroOffset().allFinite());
+}
+
+TEST_CASE("OfflineSmoother: bad input is rejected and names it") {
+  Samples3<double> g(10, 3), a(9, 3);
+  g.setZero();
+  a.setZero();
+  CHECK_THROWS_WITH_AS(OfflineSmootherd({}, 0.01).smooth(g, a),
+                       doctest::Contains("OfflineSmoother::smooth: gyro has 10 samples but acc has 9"), imujoint::Error);
+  CHECK_THROWS_WITH_AS(OfflineSmootherd({}, 0.0), doctest::Contains("OfflineSmoother: sample time = 0"),
+                       imujoint::Error);
+  OfflineSmootherd::Params p;
+  p.online.tauAcc = -1;
+  CHECK_THROWS_WITH_AS(OfflineSmootherd(p, 0.01), doctest::Contains("RobustEskfParams.tauAcc = -1"), imujoint::Error);
+}
