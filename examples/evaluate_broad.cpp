@@ -18,6 +18,7 @@
 
 #include <imujoint/imujoint.hpp>
 #include <imujoint/io/orient_csv.hpp>
+#include <imujoint/orientation/offline_smoother.hpp>
 
 namespace {
 
@@ -25,10 +26,47 @@ using namespace imujoint;
 
 double inclinationRmse(const Samples3<double>& up, const Eigen::MatrixXd& truth) { return inclinationRmseDeg(up, truth); }
 
-// VQF (6D, default parameters) on the five shared trials, measured on this
-// machine with VQF's own implementation, keyed by the trial number.
-const std::map<std::string, double> kVqf = {{"02", 0.43}, {"07", 1.02}, {"11", 0.42}, {"16", 0.54}, {"25", 0.38}};
-constexpr double kVqfMean = 0.56;
+// VQF (6D, default parameters), online and offline, on the shared trials, measured on this machine with
+// VQF's own implementation (shared/data/broad/README.md), keyed by the trial number.
+const std::map<std::string, std::pair<double, double>> kVqf = {
+    {"01", {0.599, 0.371}}, {"02", {0.429, 0.312}}, {"04", {0.787, 0.408}}, {"06", {0.804, 0.752}},
+    {"07", {1.023, 0.959}}, {"09", {0.874, 0.840}}, {"11", {0.420, 0.261}}, {"12", {0.254, 0.193}},
+    {"15", {0.470, 0.561}}, {"16", {0.539, 0.427}}, {"21", {1.716, 0.952}}, {"25", {0.382, 0.266}},
+    {"26", {0.561, 0.515}}, {"28", {1.206, 0.805}}, {"33", {0.599, 0.392}}};
+
+// The BROAD categories of the leave-one-category-out validation, from the trial name.
+int category(const std::string& stem) {
+  const char* keys[] = {"slow_rotation", "fast_rotation", "slow_translation", "fast_translation", "combined", "disturbed"};
+  for (int c = 0; c < 6; ++c)
+    if (stem.find(keys[c]) != std::string::npos) return c;
+  return -1;
+}
+const char* const kCategoryNames[] = {"slow rotation", "fast rotation", "slow translation", "fast translation",
+                                      "combined", "disturbed"};
+
+struct Trial {
+  std::string stem;
+  io::OrientInput in;
+  Eigen::MatrixXd truth;
+  double ts = 0;
+};
+
+// The grid of the leave-one-category-out validation: the online constants a fit could move
+// (reference delay, damping, scale learning time), around the defaults.
+struct GridPoint {
+  double tauAcc, damping, scaleTime;
+};
+std::vector<GridPoint> grid() {
+  std::vector<GridPoint> g;
+  for (double t : {2.5, 3.0, 3.5, 4.0})
+    for (double z : {0.6, 0.707})
+      for (double s : {10.0, 20.0, 40.0}) g.push_back({t, z, s});
+  return g;
+}
+
+double runOnline(const Trial& t, const RobustEskfd::Params& p) {
+  return inclinationRmse(RobustEskfd(p, t.ts).batch(t.in.gyro, t.in.acc).up, t.truth);
+}
 
 // Up axis in the body frame for each sample, per method.
 Samples3<double> runEskf(EskfMode mode, const io::OrientInput& in, double ts) {
@@ -61,8 +99,8 @@ Samples3<double> runImufilterPaper(const io::OrientInput& in, const Eigen::Matri
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: evaluate_broad DIR   (DIR holds BROAD trial CSVs)\n");
+  if (argc != 2 && !(argc == 3 && std::string(argv[2]) == "--no-loco")) {
+    std::fprintf(stderr, "usage: evaluate_broad DIR [--no-loco]   (DIR holds BROAD trial CSVs)\n");
     return 2;
   }
   try {
@@ -71,36 +109,101 @@ int main(int argc, char** argv) {
       if (e.path().extension() == ".csv") files.push_back(e.path());
     std::sort(files.begin(), files.end());
     IMUJOINT_CHECK(!files.empty(), argv[1], ": no *.csv files; expected BROAD trial CSVs");
-    std::printf("| trial | imufilter (MATLAB defaults) | imufilter (paper recipe) | robust | sora (gyro only) "
-                "| VQF |\n");
-    std::printf("|---|---:|---:|---:|---:|---:|\n");
-    double sums[4] = {0, 0, 0, 0};
-    double vqfSum = 0;
+    std::vector<Trial> trials;
+    for (const auto& file : files) {  // each large CSV is read once
+      Trial t;
+      t.stem = file.stem().string();
+      t.in = io::readOrientCsv(file.string());
+      t.truth = io::readCsvColumns(file.string(), {"opt_qw", "opt_qx", "opt_qy", "opt_qz", "movement"});
+      t.ts = 1.0 / medianSampleRate(t.in.time, file.string());
+      trials.push_back(std::move(t));
+    }
+    std::printf("| trial | imufilter (MATLAB defaults) | imufilter (paper recipe) | sora (gyro only) | online (robust) "
+                "| VQF online | offline | VQF offline |\n");
+    std::printf("|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    double sums[5] = {0, 0, 0, 0, 0}, vqfSum[2] = {0, 0};
     int vqfCount = 0;
-    for (const auto& file : files) {
-      const io::OrientInput in = io::readOrientCsv(file.string());
-      const Eigen::MatrixXd truth =
-          io::readCsvColumns(file.string(), {"opt_qw", "opt_qx", "opt_qy", "opt_qz", "movement"});
-      const double ts = 1.0 / medianSampleRate(in.time, file.string());
-      const double r[4] = {inclinationRmse(runEskf(EskfMode::Imufilter, in, ts), truth),
-                           inclinationRmse(runImufilterPaper(in, truth, ts), truth),
-                           inclinationRmse(runEskf(EskfMode::Robust, in, ts), truth),
-                           inclinationRmse(SoraIntegratord(ts).batch(in.gyro, in.acc).up, truth)};
-      const std::string stem = file.stem().string();
-      const auto v = kVqf.find(stem.substr(0, 2));
-      char vqf[32] = "–";
+    std::vector<double> online;
+    for (const Trial& t : trials) {
+      const double r[5] = {inclinationRmse(runEskf(EskfMode::Imufilter, t.in, t.ts), t.truth),
+                           inclinationRmse(runImufilterPaper(t.in, t.truth, t.ts), t.truth),
+                           inclinationRmse(SoraIntegratord(t.ts).batch(t.in.gyro, t.in.acc).up, t.truth),
+                           runOnline(t, RobustEskfd::Params{}),
+                           inclinationRmse(OfflineSmootherd(OfflineSmootherd::Params{}, t.ts).smooth(t.in.gyro, t.in.acc).up,
+                                           t.truth)};
+      online.push_back(r[3]);
+      const auto v = kVqf.find(t.stem.substr(0, 2));
+      char vOn[32] = "–", vOff[32] = "–";
       if (v != kVqf.end()) {
-        std::snprintf(vqf, sizeof vqf, "%.2f", v->second);
-        vqfSum += v->second;
+        std::snprintf(vOn, sizeof vOn, "%.3f", v->second.first);
+        std::snprintf(vOff, sizeof vOff, "%.3f", v->second.second);
+        vqfSum[0] += v->second.first;
+        vqfSum[1] += v->second.second;
         ++vqfCount;
       }
-      std::printf("| %s | %.2f | %.2f | %.2f | %.2f | %s |\n", stem.c_str(), r[0], r[1], r[2], r[3], vqf);
-      for (int k = 0; k < 4; ++k) sums[k] += r[k];
+      std::printf("| %s | %.2f | %.2f | %.2f | %.3f | %s | %.3f | %s |\n", t.stem.c_str(), r[0], r[1], r[2], r[3], vOn,
+                  r[4], vOff);
+      for (int k = 0; k < 5; ++k) sums[k] += r[k];
     }
-    const double n = double(files.size());
-    std::printf("| **mean** | **%.3f** | **%.3f** | **%.3f** | **%.3f** | **%.2f** |\n", sums[0] / n, sums[1] / n,
-                sums[2] / n, sums[3] / n,
-                vqfCount == 5 && files.size() == 5 ? kVqfMean : (vqfCount ? vqfSum / vqfCount : std::nan("")));
+    const double n = double(trials.size());
+    std::printf("| **mean** | **%.3f** | **%.3f** | **%.3f** | **%.3f** | **%.3f** | **%.3f** | **%.3f** |\n",
+                sums[0] / n, sums[1] / n, sums[2] / n, sums[3] / n, vqfCount ? vqfSum[0] / vqfCount : std::nan(""),
+                sums[4] / n, vqfCount ? vqfSum[1] / vqfCount : std::nan(""));
+    if (argc == 3) return 0;
+
+    // Leave one category out: for each category, the grid point with the lowest mean over the other
+    // categories' trials is chosen, and the held-out trials are scored with it.
+    const std::vector<GridPoint> g = grid();
+    std::vector<std::vector<double>> res(g.size());
+    for (std::size_t k = 0; k < g.size(); ++k) {
+      RobustEskfd::Params p;
+      p.tauAcc = g[k].tauAcc;
+      p.referenceDamping = g[k].damping;
+      p.scaleTime = g[k].scaleTime;
+      for (const Trial& t : trials) res[k].push_back(runOnline(t, p));
+    }
+    std::vector<double> held(trials.size(), std::nan(""));
+    std::printf("\nLeave one category out (online; grid tauAcc {2.5, 3, 3.5, 4} s x referenceDamping {0.6, 0.707} x "
+                "scaleTime {10, 20, 40} s):\n\n| held-out category | chosen on the others (tauAcc, damping, scaleTime) |\n"
+                "|---|---|\n");
+    for (int c = 0; c < 6; ++c) {
+      std::size_t best = 0;
+      double bestMean = 1e300;
+      for (std::size_t k = 0; k < g.size(); ++k) {
+        double s2 = 0;
+        int m = 0;
+        for (std::size_t t = 0; t < trials.size(); ++t)
+          if (category(trials[t].stem) != c) {
+            s2 += res[k][t];
+            ++m;
+          }
+        if (m > 0 && s2 / m < bestMean) {
+          bestMean = s2 / m;
+          best = k;
+        }
+      }
+      bool any = false;
+      for (std::size_t t = 0; t < trials.size(); ++t)
+        if (category(trials[t].stem) == c) {
+          held[t] = res[best][t];
+          any = true;
+        }
+      if (any) std::printf("| %s | %.1f s, %.3f, %.0f s |\n", kCategoryNames[c], g[best].tauAcc, g[best].damping, g[best].scaleTime);
+    }
+    std::printf("\n| trial | online, defaults (fitted) | online, held out | VQF online |\n|---|---:|---:|---:|\n");
+    double hs = 0;
+    int hn = 0;
+    for (std::size_t t = 0; t < trials.size(); ++t) {
+      const auto v = kVqf.find(trials[t].stem.substr(0, 2));
+      std::printf("| %s | %.3f | %.3f | %s |\n", trials[t].stem.c_str(), online[t], held[t],
+                  v != kVqf.end() ? std::to_string(v->second.first).substr(0, 5).c_str() : "–");
+      if (!std::isnan(held[t])) {
+        hs += held[t];
+        ++hn;
+      }
+    }
+    std::printf("| **mean** | **%.3f** | **%.3f** | **%.3f** |\n", sums[3] / n, hn ? hs / hn : std::nan(""),
+                vqfCount ? vqfSum[0] / vqfCount : std::nan(""));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;
