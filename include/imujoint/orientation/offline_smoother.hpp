@@ -67,24 +67,24 @@ public:
     IMUJOINT_CHECK(gyroIn.rows() == accIn.rows(), "OfflineSmoother::smooth: gyro has ", gyroIn.rows(),
                    " samples but acc has ", accIn.rows(), "; expected the same number");
     using V = Vec3<Scalar>;
-    const Samples3<Scalar> gyro = gyroIn.template cast<Scalar>();
-    const Samples3<Scalar> acc = accIn.template cast<Scalar>();
-    const Eigen::Index n = gyro.rows();
+    const Eigen::Index n = gyroIn.rows();
+    auto gyroAt = [&](Eigen::Index i) { return V(gyroIn.row(i).transpose().template cast<Scalar>()); };
+    auto accAt = [&](Eigen::Index i) { return V(accIn.row(i).transpose().template cast<Scalar>()); };
     const RobustEskfParams<Scalar>& op = params_.online;
     std::vector<char> usable(static_cast<std::size_t>(n), 0);
-    for (Eigen::Index i = 0; i < n; ++i)
-      usable[std::size_t(i)] = detail::usableImuSample(V(gyro.row(i).transpose()), V(acc.row(i).transpose()));
+    for (Eigen::Index i = 0; i < n; ++i) usable[std::size_t(i)] = detail::usableImuSample(gyroAt(i), accAt(i));
 
-    // 1. forward and backward passes: offset, its variance, rest
-    Samples3<Scalar> offF(n, 3), offB(n, 3);
-    std::vector<Scalar> varF(std::size_t(n), Scalar(0)), varB(std::size_t(n), Scalar(0));
+    // 1-2. forward pass: offset, its variance, rest; backward pass: its offset fused at once by inverse
+    // variance into the forward one (offset holds the fused offset afterwards)
+    Samples3<Scalar> offset(n, 3);
+    std::vector<Scalar> varF(std::size_t(n), Scalar(0));
     std::vector<char> rest(std::size_t(n), 0);
     Mat3<Scalar> scale = Mat3<Scalar>::Zero();
     {
       RobustEskf<Scalar> f(op, ts_);
       for (Eigen::Index i = 0; i < n; ++i) {
-        f.update(gyro.row(i).transpose(), acc.row(i).transpose());
-        offF.row(i) = f.gyroOffset().transpose();
+        f.update(gyroAt(i), accAt(i));
+        offset.row(i) = f.gyroOffset().transpose();
         varF[std::size_t(i)] = f.state().offsetVariance;
         rest[std::size_t(i)] = f.rest();
       }
@@ -96,53 +96,51 @@ public:
         // reversed time: the step that ends at sample i spans (t_i, t_i+1], which the forward convention
         // gives to the gyro sample i+1
         const Eigen::Index g = i + 1 < n && usable[std::size_t(i + 1)] ? i + 1 : i;
-        b.update(-gyro.row(g).transpose(), acc.row(i).transpose());
-        offB.row(i) = -b.gyroOffset().transpose();
-        varB[std::size_t(i)] = b.state().offsetVariance;
+        b.update(-gyroAt(g), accAt(i));
+        const Scalar wf = Scalar(1) / std::max(varF[std::size_t(i)], std::numeric_limits<Scalar>::min());
+        const Scalar wb = Scalar(1) / std::max(b.state().offsetVariance, std::numeric_limits<Scalar>::min());
+        offset.row(i) = (wf * offset.row(i) - wb * b.gyroOffset().transpose()) / (wf + wb);
         rest[std::size_t(i)] = rest[std::size_t(i)] || b.rest();
       }
       scale += b.gyroScale();
     }
     scale /= Scalar(2);
 
-    // 2-3. fused offset, strapdown, accelerometer in I, reference gains
+    // 3. strapdown with the fused offset and scale; q_I goes into out.quaternions for now
     Batch out;
     out.quaternions.setConstant(n, 4, std::numeric_limits<Scalar>::quiet_NaN());
     out.up.setConstant(n, 3, std::numeric_limits<Scalar>::quiet_NaN());
-    std::vector<Quat<Scalar>> qI(std::size_t(n), Quat<Scalar>::Identity());
     Samples3<Scalar> accI(n, 3);
     const Scalar rMotion = op.tauAcc * op.tauAcc / ts_, rRest = op.tauAccRest * op.tauAccRest / ts_;
     Eigen::Index first = 0;
-    while (first < n && !(usable[std::size_t(first)] && acc.row(first).squaredNorm() > Scalar(0))) ++first;
+    while (first < n && !(usable[std::size_t(first)] && accAt(first).squaredNorm() > Scalar(0))) ++first;
     if (first == n) return out;
-    Quat<Scalar> q = detail::tiltToUp<Scalar>(V(acc.row(first).transpose()).normalized());
+    Quat<Scalar> q = detail::tiltToUp<Scalar>(accAt(first).normalized());
     V prevInc = V::Zero();
     for (Eigen::Index i = first; i < n; ++i) {
       if (!usable[std::size_t(i)]) continue;
       if (i > first) {
-        const Scalar wf = Scalar(1) / std::max(varF[std::size_t(i)], std::numeric_limits<Scalar>::min());
-        const Scalar wb = Scalar(1) / std::max(varB[std::size_t(i)], std::numeric_limits<Scalar>::min());
-        const V offset = (wf * offF.row(i).transpose() + wb * offB.row(i).transpose()) / (wf + wb);
-        const V unscaled = gyro.row(i).transpose() - offset;
+        const V unscaled = gyroAt(i) - offset.row(i).transpose();
         const V inc = (unscaled + scale * unscaled) * ts_;
         q = q * expQuaternion(inc + prevInc.cross(inc) / Scalar(12));
         prevInc = inc;
         detail::renormalise(q);
       }
-      qI[std::size_t(i)] = q;
-      accI.row(i) = (q * V(acc.row(i).transpose())).transpose();
+      out.quaternions.row(i) << q.w(), q.x(), q.y(), q.z();
+      accI.row(i) = (q * accAt(i)).transpose();
     }
 
-    // 4. zero-phase reference: the online reference section forward, then backward over its output
-    Samples3<Scalar> fwd(n, 3), ref(n, 3);
-    referencePass(accI, fwd, usable, rest, first, rMotion, rRest, true);
-    referencePass(fwd, ref, usable, rest, first, rMotion, rRest, false);
+    // 4. zero-phase reference: the online reference section forward (into offset, no longer needed), then
+    // backward over its output (into accI)
+    referencePass(accI, offset, usable, rest, first, rMotion, rRest, true);
+    referencePass(offset, accI, usable, rest, first, rMotion, rRest, false);
     for (Eigen::Index i = first; i < n; ++i) {
       if (!usable[std::size_t(i)]) continue;
-      const V g = ref.row(i).transpose();
+      const V g = accI.row(i).transpose();
       const Scalar gn = g.norm();
       const Quat<Scalar> qE = gn > Scalar(0) ? detail::tiltToUp<Scalar>(g / gn) : Quat<Scalar>::Identity();
-      const Quat<Scalar> qi = qE * qI[std::size_t(i)];
+      const auto row = out.quaternions.row(i);
+      const Quat<Scalar> qi = qE * Quat<Scalar>(row(0), row(1), row(2), row(3));
       out.quaternions.row(i) << qi.w(), qi.x(), qi.y(), qi.z();
       out.up.row(i) = (qi.conjugate() * V::UnitZ()).transpose();
     }
