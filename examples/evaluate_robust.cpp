@@ -8,9 +8,10 @@
 //   plain=1           with dec: keep every N-th sample as it is instead of box-averaging
 //   gn=DEG_S an=M_S2  add white noise per sample and axis to gyro / accelerometer
 //   seed=N            seed of that noise (default 1; trial k, in file order, uses 100·N + k)
-//   name=value        override a RobustEskfParams field (tauAcc, tauAccRest, rateRef,
-//                     tauDrift, restGyroThreshold, restAccThreshold, restMinTime,
-//                     tauRest, tauBiasRest; SI units: s, rad/s, m/s²)
+//   name=value        override a RobustEskfParams field (tauAcc, tauAccRest, referenceDamping,
+//                     tauDrift, scaleTime, scaleRate, scaleLimit, restGyroThreshold,
+//                     restAccThreshold, restMinTime, tauRest, tauTremor, offsetSigma,
+//                     offsetRandomWalk, restNoiseFloor; SI units: s, rad/s, m/s²)
 //
 // Box-averaged decimation by d: each kept sample is the mean of the d gyro and
 // accelerometer samples ending at it (what an IMU's anti-alias filter does at a
@@ -53,12 +54,14 @@ struct Options {
 };
 
 bool setParam(Params& p, const std::string& name, double v) {
-  double* const fields[] = {&p.tauAcc,           &p.tauAccRest,       &p.rateRef,
-                            &p.tauDrift,         &p.restGyroThreshold, &p.restAccThreshold,
-                            &p.restMinTime,      &p.tauRest,          &p.tauBiasRest};
-  const char* const names[] = {"tauAcc",           "tauAccRest",       "rateRef",
-                               "tauDrift",         "restGyroThreshold", "restAccThreshold",
-                               "restMinTime",      "tauRest",          "tauBiasRest"};
+  double* const fields[] = {&p.tauAcc,           &p.tauAccRest,       &p.referenceDamping, &p.tauDrift,
+                            &p.scaleTime,        &p.scaleRate,        &p.scaleLimit,       &p.restGyroThreshold,
+                            &p.restAccThreshold, &p.restMinTime,      &p.tauRest,          &p.tauTremor,
+                            &p.offsetSigma,      &p.offsetRandomWalk, &p.restNoiseFloor};
+  const char* const names[] = {"tauAcc",           "tauAccRest",       "referenceDamping", "tauDrift",
+                               "scaleTime",        "scaleRate",        "scaleLimit",       "restGyroThreshold",
+                               "restAccThreshold", "restMinTime",      "tauRest",          "tauTremor",
+                               "offsetSigma",      "offsetRandomWalk", "restNoiseFloor"};
   for (std::size_t k = 0; k < sizeof names / sizeof names[0]; ++k)
     if (name == names[k]) {
       *fields[k] = v;

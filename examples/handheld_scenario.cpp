@@ -3,6 +3,7 @@
 // (sim/handheld_scenario.hpp: rest in the hand with tremor 1-5 °/s and sway, gyro offset
 // 0.5-1 °/s per axis, three holds of 2-10 s between movements, 100 Hz). Prints per seed the
 // largest up-axis error (deg) against the truth in each phase, and the bounds.
+// Environment overrides for the ablations in docs/robust-eskf.md: SCALE_TIME, TAU_DRIFT, REST_MIN (s).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
