@@ -17,3 +17,8 @@ imujoint_strict_warnings(tutorial_custom_pipeline)
 if(IMUJOINT_BUILD_TESTS)
   add_test(NAME example_tutorial_custom_pipeline COMMAND tutorial_custom_pipeline 0.5 1)
 endif()
+
+# handheld_scenario [SEEDS]: online and offline on simulated hand-held recordings (docs/robust-eskf.md).
+add_executable(handheld_scenario handheld_scenario.cpp)
+target_link_libraries(handheld_scenario PRIVATE imujoint::imujoint)
+imujoint_strict_warnings(handheld_scenario)

@@ -7,4 +7,5 @@
 #include "imujoint/orientation/sora_integrator.hpp"
 #include "imujoint/orientation/imufilter_eskf.hpp"
 #include "imujoint/orientation/robust_eskf.hpp"
+#include "imujoint/orientation/offline_smoother.hpp"
 #include "imujoint/orientation/error_state_kalman.hpp"
