@@ -97,9 +97,9 @@ TEST_CASE("per-cycle RMSE against the true knee angle: imufilter <= 3 deg; robus
                  detrended = meanCycleRmse(a.detrendDeg, s, from);
     MESSAGE("seed ", seed, ": mean per-cycle RMSE robust ", robust, ", imufilter ", imufilter, ", detrend ",
             detrended, " deg");
-    // The robust target is not met yet by the online RobustEskf (1.3-1.7 deg here; the eqs. 1-3 model
-    // error alone, measured on the true IMU up axes, is 0.12-0.17 deg RMS): it is the offline smoother's
-    // to meet (issue 10 stays open until then), so it is reported, not asserted, for now.
+    // The robust target is not met yet (offline smoother 1.5-1.9 deg, online RobustEskf 1.3-1.7 deg here;
+    // the eqs. 1-3 model error alone, measured on the true IMU up axes, is 0.12-0.17 deg RMS): issue 10
+    // stays open until it is, so it is reported, not asserted, for now.
     WARN(robust <= 1.5);
     CHECK(imufilter <= 3.0);
     CHECK(std::isfinite(detrended));
@@ -108,10 +108,12 @@ TEST_CASE("per-cycle RMSE against the true knee angle: imufilter <= 3 deg; robus
   }
 }
 
-TEST_CASE("streaming equals the batch robust angle, sample by sample, to the bit") {
+TEST_CASE("streaming equals the batch online robust angle, sample by sample, to the bit") {
   const sim::Session s = gridSession(1.0, 5);
   const TwoImuRecording r = recordingOf(s);
-  const KneeMethodAngles a = kneeMethodAngles(r);
+  KneeMethodsParams online;
+  online.robustOffline = false;  // the batch twin of the streaming variant
+  const KneeMethodAngles a = kneeMethodAngles(r, online);
   StreamingKneeAngled stream(0.01);
   for (Eigen::Index i = 0; i < r.size(); ++i) {
     const double knee = stream.update(r.thighGyro.row(i).transpose(), r.thighAcc.row(i).transpose(),

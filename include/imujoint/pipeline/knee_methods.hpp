@@ -9,8 +9,11 @@
 ///  - imufilter: the paper's Kalman filter with the noise recipe of §2.2 on the
 ///    offset-compensated gyro; each segment's orientation made relative to its
 ///    first output and applied to g[0], then eqs. 1–3;
-///  - robust: RobustEskf on the raw gyro (it learns the offset itself), its up
-///    axis in eqs. 2–3 directly.
+///  - robust: by default the offline smoother (OfflineSmoother: RobustEskf run
+///    forward and backward over the whole recording) on the raw gyro — it learns
+///    the offset itself — its up axis in eqs. 2–3 directly; with
+///    `robustOffline = false` the online RobustEskf alone, which is what the
+///    streaming variant computes sample by sample.
 /// The windows are found automatically (motion start, Nc per IMU inside the
 /// still part before it, Ns just before it) or given. Composition only: every
 /// step is a part of its own.
@@ -28,6 +31,7 @@
 #include "imujoint/joint/segment_angles.hpp"
 #include "imujoint/orientation/gravity_tracker.hpp"
 #include "imujoint/orientation/imufilter_eskf.hpp"
+#include "imujoint/orientation/offline_smoother.hpp"
 #include "imujoint/orientation/robust_eskf.hpp"
 #include "imujoint/signal/detrend.hpp"
 
@@ -78,6 +82,9 @@ struct KneeMethodsParams {
   Eigen::Index detrendLevelSamples = kDetrendLevelSamples;
   /// Parameters of the robust filter (orientation/robust_eskf.hpp).
   RobustEskfParams<double> robust{};
+  /// The robust method uses the whole recording (OfflineSmoother, the default for recorded
+  /// sessions), or only the past (the online RobustEskf, as StreamingKneeAngle). Default true.
+  bool robustOffline = true;
 
   void validate() const {
     IMUJOINT_CHECK(ncLength >= 2, "KneeMethodsParams.ncLength = ", ncLength, ", expected >= 2 samples");
@@ -192,9 +199,15 @@ inline KneeMethodAngles kneeMethodAngles(const TwoImuRecording& r, const KneeMet
                                          imufilterGravity(shankGyro, r.shankAcc, w.ncShank, g0Shank), first, n);
 
   // Robust: the whole recording (the still part teaches it the offset), raw gyro; up axis into eqs. 2–3.
-  RobustEskf<double> thighFilter(p.robust, ts), shankFilter(p.robust, ts);
-  const auto thighUp = thighFilter.batch(r.thighGyro, r.thighAcc).up;
-  const auto shankUp = shankFilter.batch(r.shankGyro, r.shankAcc).up;
+  auto robustUp = [&](const Samples3<double>& gyro, const Samples3<double>& acc) {
+    if (p.robustOffline) {
+      OfflineSmootherParams<double> sp;
+      sp.online = p.robust;
+      return OfflineSmoother<double>(sp, ts).smooth(gyro, acc).up;
+    }
+    return RobustEskf<double>(p.robust, ts).batch(gyro, acc).up;
+  };
+  const Samples3<double> thighUp = robustUp(r.thighGyro, r.thighAcc), shankUp = robustUp(r.shankGyro, r.shankAcc);
   out.robustDeg = detail::kneeDegFrom(thighUp.bottomRows(m), shankUp.bottomRows(m), first, n);
   return out;
 }
