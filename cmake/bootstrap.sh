@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
 # One command for a fresh Debian 12 machine (run as root):
 #   bash cmake/bootstrap.sh demo   - install what is missing, build, run `imujoint demo`
-#   bash cmake/bootstrap.sh test   - install what is missing, build, run every test (ctest)
+#   bash cmake/bootstrap.sh test   - install what is missing, build, run every test (ctest), then the
+#                                    same tests under ASan + UBSan (preset asan, build-asan/), then
+#                                    each libFuzzer target for ~30 s (tests/fuzz/run.sh, build-fuzz/)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(cmake g++ make libeigen3-dev doctest-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev gnuplot-nox)
+# `test` also needs clang and its runtime libraries (libFuzzer, sanitizers) for the fuzz targets.
+if [[ ${1:-} == test ]]; then packages+=(clang libclang-rt-14-dev); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -26,6 +30,8 @@ case "${1:-}" in
     ;;
   test)
     cmake --workflow --preset release
+    cmake --workflow --preset asan
+    bash tests/fuzz/run.sh 30
     ;;
   *)
     echo "usage: bash cmake/bootstrap.sh demo|test" >&2

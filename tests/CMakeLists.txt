@@ -19,6 +19,13 @@ foreach(source IN LISTS imujoint_test_sources)
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
 
+# ---- the imujoint command against bad arguments and hostile files (tests/cli/test_cli.sh)
+if(TARGET imujoint-cli)
+  add_test(NAME cli_errors
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:imujoint-cli>
+            ${CMAKE_CURRENT_BINARY_DIR}/cli-scratch)
+endif()
+
 # ---- the package as a consumer sees it ----------------------------------------
 # 1. stage an install of this build tree, 2. configure/build/run a separate
 # project against it with find_package, 3. the same project via add_subdirectory.

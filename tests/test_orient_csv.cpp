@@ -129,11 +129,11 @@ TEST_CASE("orient CSV error: writer with mismatched sizes writes nothing") {
                        doctest::Contains("cannot open for writing"), Error);
 }
 
-TEST_CASE("orient CSV error: time that goes backwards or is not finite names the row") {
+TEST_CASE("orient CSV error: time that goes backwards or is not finite names the file line") {
   const TempFile back("back.csv",
                       "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0.02,0,0,0,0,0,9.81\n0.01,0,0,0,0,0,9.81\n");
   CHECK_THROWS_WITH_AS(io::readOrientCsv(back.path),
-                       doctest::Contains("back.csv: data row 2: t_s = 0.01 after 0.02"), Error);
+                       doctest::Contains("back.csv:3: t_s = 0.01 after 0.02"), Error);
   const TempFile nanTime("nantime.csv", "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\nnan,0,0,0,0,0,9.81\n");
   CHECK_THROWS_WITH_AS(io::readOrientCsv(nanTime.path),
                        doctest::Contains("expected finite, strictly increasing times"), Error);

@@ -625,15 +625,20 @@ TEST_CASE("writeSession into an impossible place throws and leaves nothing behin
   CHECK(names == std::vector<std::string>{"a_file"});  // no staging directory, no partial session
 }
 
-TEST_CASE("writeSession into an existing directory keeps other files and replaces its own") {
+TEST_CASE("writeSession into an existing non-empty directory refuses, or replaces it whole") {
   const fs::path dir = scratchDir("existing");
   fs::create_directories(dir);
   std::ofstream(dir / "notes.txt") << "mine";
   std::ofstream(dir / "truth.json") << "stale";
-  sim::writeSession(sim::simulate(shortSession(0.1, 5.0), 4), dir);
-  CHECK(slurp(dir / "notes.txt") == "mine");
+  const sim::Session s = sim::simulate(shortSession(0.1, 5.0), 4);
+  CHECK_THROWS_WITH_AS(sim::writeSession(s, dir), doctest::Contains("exists and is not empty"), imujoint::Error);
+  CHECK(slurp(dir / "truth.json") == "stale");
+  sim::writeSession(s, dir, sim::OnExisting::Replace);
+  CHECK(!fs::exists(dir / "notes.txt"));
   CHECK(slurp(dir / "truth.json").find("imujoint-sim-truth-1") != std::string::npos);
   CHECK(fs::exists(dir / "alignment" / "reference.csv"));
-  for (const auto& e : fs::directory_iterator(dir.parent_path()))
+  for (const auto& e : fs::directory_iterator(dir.parent_path())) {
     CHECK(e.path().filename().string().find(".partial-") == std::string::npos);
+    CHECK(e.path().filename().string().find(".old-") == std::string::npos);
+  }
 }

@@ -16,6 +16,11 @@
 namespace imujoint::cli {
 namespace {
 
+/// Sample rates `orient` accepts [Hz]: below 1 Hz or above 10 kHz no IMU recording
+/// is meant (t_s in ms, or a corrupted time column), and the filters' steps lose meaning.
+constexpr double kMinRateHz = 1.0;
+constexpr double kMaxRateHz = 10000.0;
+
 struct OrientOptions {
   std::string input;
   std::string out;
@@ -34,15 +39,23 @@ void addOrientCommand(CLI::App& app) {
   cmd->add_option("--method", options->method, "robust (default), imufilter (MATLAB defaults) or sora (gyro only)")
       ->check(CLI::IsMember({"robust", "imufilter", "sora"}));
   CLI::Option* rateOption =
-      cmd->add_option("--rate", options->rate, "sample rate in Hz (default: from the median step of t_s)");
+      cmd->add_option("--rate", options->rate, "sample rate in Hz, 1 to 10000 (default: from the median step of t_s)");
   cmd->add_option("--out", options->out, "output CSV: t_s,qw,qx,qy,qz,up_x,up_y,up_z")->required();
   cmd->callback([options, rateOption]() {
     OrientOptions& o = *options;
     o.rateGiven = rateOption->count() > 0;
+    if (o.rateGiven)
+      IMUJOINT_CHECK(o.rate >= kMinRateHz && o.rate <= kMaxRateHz, "--rate = ", io::csvtext::numberText(o.rate),
+                     " Hz; expected ", kMinRateHz, " to ", kMaxRateHz, " Hz");
+    io::csvtext::checkOutputFile(o.out);  // before any work: --out must be a file (or a new name)
     const io::OrientInput in = io::readOrientCsv(o.input);
     double rate = o.rate;
-    if (!o.rateGiven) rate = io::medianSampleRate(in.time, o.input);
-    IMUJOINT_CHECK(std::isfinite(rate) && rate > 0, "--rate = ", rate, " Hz; expected a finite rate > 0");
+    if (!o.rateGiven) {
+      rate = io::medianSampleRate(in.time, o.input);
+      IMUJOINT_CHECK(rate >= kMinRateHz && rate <= kMaxRateHz, io::csvtext::printable(o.input),
+                     ": the median step of t_s gives a rate of ", io::csvtext::numberText(rate), " Hz; expected ",
+                     kMinRateHz, " to ", kMaxRateHz, " Hz (t_s in seconds?), or give --rate");
+    }
     const double ts = 1.0 / rate;
     const Eigen::Index n = in.gyro.rows();
     ErrorStateKalmand::Quaternions quats(n, 4);

@@ -1,5 +1,6 @@
 // `imujoint simulate` and `imujoint demo`: write a simulated pedalling session
 // directory (docs/simulator.md) and, for the demo, summarise it.
+#include <charconv>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -7,7 +8,9 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <system_error>
 
+#include <imujoint/io/csv_text.hpp>
 #include <imujoint/sim.hpp>
 
 #include "commands.hpp"
@@ -17,23 +20,60 @@ namespace {
 
 struct SimulateOptions {
   double minutes = 5.0;
-  std::uint64_t seed = 1;
+  std::string seed = "1";  // text, checked and converted by parseSeed()
+  bool force = false;
   std::string out;
 };
 
+/// The seed as an unsigned 64-bit integer: decimal digits only (no sign, no
+/// space, not empty, at most 2^64 - 1), so "-1" or "18446744073709551616" never
+/// wrap around to another seed silently.
+bool parseSeed(const std::string& text, std::uint64_t& seed) {
+  if (text.empty()) return false;
+  for (const char c : text)
+    if (c < '0' || c > '9') return false;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), seed);
+  return r.ec == std::errc() && r.ptr == text.data() + text.size();
+}
+
 void addCommonOptions(CLI::App* cmd, SimulateOptions& o) {
-  cmd->add_option("--minutes", o.minutes, "pedalling minutes M after the stationary minute")
+  cmd->add_option("--minutes", o.minutes, "pedalling minutes M after the stationary minute (0.01 to 600)")
       ->capture_default_str()
-      ->check(CLI::Range(0.01, 600.0));
-  cmd->add_option("--seed", o.seed, "random seed (the same seed gives byte-identical files)")->capture_default_str();
+      ->check(
+          [](const std::string& text) -> std::string {
+            double v = 0.0;
+            const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+            if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !(v >= 0.01 && v <= 600.0))
+              return "'" + text + "' is not a number of minutes in [0.01, 600]";
+            return {};
+          },
+          "MINUTES");
+  cmd->add_option("--seed", o.seed, "random seed 0..18446744073709551615 (the same seed gives byte-identical files)")
+      ->capture_default_str()
+      ->check(
+          [](const std::string& text) -> std::string {
+            std::uint64_t v = 0;
+            return parseSeed(text, v) ? std::string()
+                                      : "'" + text + "' is not an integer in 0..18446744073709551615";
+          },
+          "UINT64");
+  cmd->add_flag("--force", o.force, "replace the output directory when it exists and is not empty (all its files)");
 }
 
 sim::Session simulateAndWrite(const SimulateOptions& o, const std::filesystem::path& dir, double& seconds) {
+  IMUJOINT_CHECK(!dir.empty(), "--out is empty; expected a directory path for the session");
+  std::error_code ec;
+  IMUJOINT_CHECK(o.force || !std::filesystem::is_directory(dir, ec) || std::filesystem::is_empty(dir, ec),
+                 io::csvtext::printable(dir.string()),
+                 ": exists and is not empty; expected a new or empty directory, or --force to replace the whole "
+                 "directory (every file in it)");
+  std::uint64_t seed = 0;
+  IMUJOINT_CHECK(parseSeed(o.seed, seed), "--seed '", o.seed, "'; expected an integer in 0..18446744073709551615");
   sim::SessionParams params;
   params.protocol.pedallingMinutes = o.minutes;
   const auto t0 = std::chrono::steady_clock::now();
-  sim::Session session = sim::simulate(params, o.seed);
-  sim::writeSession(session, dir);
+  sim::Session session = sim::simulate(params, seed);
+  sim::writeSession(session, dir, o.force ? sim::OnExisting::Replace : sim::OnExisting::Refuse);
   seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return session;
 }
@@ -87,7 +127,7 @@ void addSimulateCommand(CLI::App& app) {
   auto simOptions = std::make_shared<SimulateOptions>();
   CLI::App* simulate = app.add_subcommand("simulate", "write a simulated pedalling session directory with ground truth");
   addCommonOptions(simulate, *simOptions);
-  simulate->add_option("--out", simOptions->out, "session directory to write")->required();
+  simulate->add_option("--out", simOptions->out, "session directory to write (new or empty, or --force)")->required();
   simulate->callback([simOptions]() {
     double seconds = 0.0;
     const sim::Session s = simulateAndWrite(*simOptions, simOptions->out, seconds);
@@ -106,7 +146,7 @@ void addSimulateCommand(CLI::App& app) {
     if (dir.empty()) {
       const auto stamp = std::chrono::system_clock::now().time_since_epoch().count();
       dir = std::filesystem::temp_directory_path() /
-            ("imujoint-demo-" + std::to_string(demoOptions->seed) + "-" + std::to_string(stamp));
+            ("imujoint-demo-" + demoOptions->seed + "-" + std::to_string(stamp));
     }
     double seconds = 0.0;
     const sim::Session s = simulateAndWrite(*demoOptions, dir, seconds);

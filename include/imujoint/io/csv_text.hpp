@@ -2,7 +2,12 @@
 /// \file
 /// Text helpers shared by the MetaBase, reference and orient CSV readers/writers
 /// (namespace io::csvtext, internal): locale-independent number formatting and
-/// parsing, field splitting, and the write-to-temporary-then-rename file output.
+/// parsing, field splitting, error-message escaping, and the write-to-temporary-
+/// then-rename file output. Every reader and writer of io/ goes through these, so
+/// the rules hold once for all of them: any finite double formats (no fixed-size
+/// buffer can overflow; size checks are always on), messages escape control bytes,
+/// and an output path is a regular file, a new name, or a symbolic link to one.
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -20,22 +25,55 @@
 
 namespace imujoint::io::csvtext {
 
+/// Text of a byte string for an error message: control bytes (CR, LF, FF, VT, NUL,
+/// ... and DEL) are escaped (\r, \n, \f, \v, \0, \xHH), so a message is one line,
+/// shows what the input held and is never cut at a NUL byte. A backslash stays as it
+/// is, so escaping an escaped text again changes nothing. Every reader and writer
+/// passes file names and echoed fields through it.
+inline std::string printable(std::string_view s) {
+  std::string out;
+  out.reserve(s.size());
+  static const char kHex[] = "0123456789abcdef";
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    switch (c) {
+      case '\r': out += "\\r"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      case '\f': out += "\\f"; break;
+      case '\v': out += "\\v"; break;
+      case '\0': out += "\\0"; break;
+      default:
+        if (u < 0x20 || u == 0x7f) {
+          out += "\\x";
+          out += kHex[u >> 4];
+          out += kHex[u & 15];
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out;
+}
+
 /// Appends an integer.
 inline void appendInt(std::string& out, std::int64_t v) {
-  char buf[24];
+  char buf[24];  // 19 digits and a sign
   const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  IMUJOINT_CHECK(r.ec == std::errc(), "appendInt: cannot format ", v);
   out.append(buf, r.ptr);
 }
 
-/// Appends v with exactly `decimals` digits after the point ("nan" if not finite).
+/// Appends v with exactly `decimals` (0..12) digits after the point ("nan" if not
+/// finite); any finite double is written in full (DBL_MAX gives 309 digits).
 /// Rounds v·10^decimals to an integer (IEEE arithmetic, so the text is the same on
 /// every platform) and never writes "-0.000".
 inline void appendFixed(std::string& out, double v, int decimals) {
+  IMUJOINT_CHECK(decimals >= 0 && decimals <= 12, "appendFixed: ", decimals, " decimals; expected 0..12");
   if (!std::isfinite(v)) {
     out += "nan";
     return;
   }
-  IMUJOINT_ASSERT(decimals >= 0 && decimals <= 12);
   static const double kPow10[] = {1, 10, 100, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12};
   const double scaled = std::round(v * kPow10[decimals]);
   if (std::abs(scaled) < 9e18) {
@@ -48,7 +86,7 @@ inline void appendFixed(std::string& out, double v, int decimals) {
     appendInt(out, m / p);
     if (decimals > 0) {
       out += '.';
-      char digits[16];
+      char digits[12];
       std::int64_t frac = m % p;
       for (int i = decimals - 1; i >= 0; --i) {
         digits[i] = static_cast<char>('0' + frac % 10);
@@ -58,8 +96,23 @@ inline void appendFixed(std::string& out, double v, int decimals) {
     }
     return;
   }
-  char buf[64];
+  // |v| >= 9e18/10^decimals: the exact decimal expansion, sign + 309 digits + point + decimals at most.
+  char buf[1 + 309 + 1 + 12 + 8];
   const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
+  IMUJOINT_CHECK(r.ec == std::errc(), "appendFixed: cannot format ", v);
+  out.append(buf, r.ptr);
+}
+
+/// Appends v with `digits` (1..17) significant digits, like printf's %.*g ("nan" if not finite).
+inline void appendGeneral(std::string& out, double v, int digits) {
+  IMUJOINT_CHECK(digits >= 1 && digits <= 17, "appendGeneral: ", digits, " digits; expected 1..17");
+  if (!std::isfinite(v)) {
+    out += "nan";
+    return;
+  }
+  char buf[32];  // "-d.dddddddddddddddde-308": 24 characters at most
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, digits);
+  IMUJOINT_CHECK(r.ec == std::errc(), "appendGeneral: cannot format ", v);
   out.append(buf, r.ptr);
 }
 
@@ -69,9 +122,20 @@ inline void appendShortest(std::string& out, double v) {
     out += "null";
     return;
   }
-  char buf[64];
+  char buf[32];  // shortest round trip: 24 characters at most
   const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  IMUJOINT_CHECK(r.ec == std::errc(), "appendShortest: cannot format ", v);
   out.append(buf, r.ptr);
+}
+
+/// v for an error message: the shortest text that reads back to v exactly (so two
+/// different numbers never print alike), or nan / inf / -inf.
+inline std::string numberText(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  std::string s;
+  appendShortest(s, v);
+  return s;
 }
 
 /// Splits a line at commas (no quoting: MetaBase and reference files never quote).
@@ -109,41 +173,116 @@ inline bool parseInt(std::string_view s, std::int64_t& v) {
   return r.ec == std::errc() && r.ptr == s.data() + s.size();
 }
 
-/// The whole file as a string; throws imujoint::Error naming the file if it cannot be read.
+/// What kind of file system object `st` is, for an error message.
+inline const char* fileKind(const std::filesystem::file_status& st) {
+  namespace fs = std::filesystem;
+  switch (st.type()) {
+    case fs::file_type::regular: return "a regular file";
+    case fs::file_type::directory: return "a directory";
+    case fs::file_type::symlink: return "a symbolic link";
+    case fs::file_type::block: return "a block device";
+    case fs::file_type::character: return "a character device";
+    case fs::file_type::fifo: return "a FIFO";
+    case fs::file_type::socket: return "a socket";
+    default: return "not a regular file";
+  }
+}
+
+/// The whole file as a string; throws imujoint::Error naming the file if it cannot be read
+/// (missing, unreadable, or a directory).
 inline std::string readFile(const std::filesystem::path& path) {
+  const std::string name = printable(path.string());
+  std::error_code ec;
+  IMUJOINT_CHECK(!std::filesystem::is_directory(path, ec), name,
+                 ": is a directory; expected a readable file");
   std::ifstream in(path, std::ios::binary);
-  IMUJOINT_CHECK(in.good(), path.string(), ": cannot open for reading; expected a readable file");
+  IMUJOINT_CHECK(in.good(), name, ": cannot open for reading; expected a readable file");
   std::ostringstream s;
   s << in.rdbuf();
-  IMUJOINT_CHECK(!in.bad(), path.string(), ": read error");
+  IMUJOINT_CHECK(!in.bad(), name, ": read error");
   return s.str();
 }
 
-/// Writes `content` to `path` through a temporary file in the same directory and a
-/// rename, so a failure never leaves a partial file under the final name.
-inline void writeFileAtomically(const std::filesystem::path& path, const std::string& content) {
-  std::filesystem::path tmp = path;
-  // A name of our own beside the target (same file system, so the rename is
-  // atomic), unique so that two writers never share it and a user's own
-  // "name.tmp" is never overwritten.
-  tmp += ".tmp-" + std::to_string(std::random_device{}());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    IMUJOINT_CHECK(out.good(), path.string(), ": cannot open for writing (through ", tmp.string(),
-                   "); expected a writable path");
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      imujoint::detail::fail(path.string(), ": write error (disk full?)");
-    }
+/// Where a write to `path` lands: symbolic links are followed (a relative link
+/// against the directory that holds it), so the link stays and its target is
+/// replaced. Throws for an empty path or a loop of links.
+inline std::filesystem::path resolveOutputPath(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  IMUJOINT_CHECK(!path.empty(), "empty output path; expected a file or directory name");
+  fs::path p = path;
+  for (int hops = 0;; ++hops) {
+    std::error_code ec;
+    if (!fs::is_symlink(fs::symlink_status(p, ec))) return p;
+    IMUJOINT_CHECK(hops < 40, printable(path.string()), ": too many levels of symbolic links; expected a link "
+                   "that ends at a file or a new name");
+    const fs::path target = fs::read_symlink(p, ec);
+    IMUJOINT_CHECK(!ec, printable(path.string()), ": cannot read the symbolic link ", printable(p.string()), " (",
+                   ec.message(), ")");
+    p = target.is_absolute() ? target : p.parent_path() / target;
   }
+}
+
+/// Checks that `path` can take a file written by writeFileAtomically() and returns
+/// where it lands (symbolic links followed): an existing regular file or a new name
+/// in an existing directory. A directory, device, FIFO or socket is refused.
+inline std::filesystem::path checkOutputFile(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  const fs::path target = resolveOutputPath(path);
+  const std::string name = printable(path.string());
   std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
+  const fs::file_status st = fs::status(target, ec);
+  IMUJOINT_CHECK(!fs::exists(st) || fs::is_regular_file(st), name, ": is ", fileKind(st),
+                 "; expected a regular file (or a new name) to write");
+  IMUJOINT_CHECK(target.has_filename(), name, ": names a directory; expected a file name");
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  IMUJOINT_CHECK(fs::is_directory(dir, ec), name, ": cannot open for writing (", printable(dir.string()),
+                 " is not an existing directory); expected a writable path");
+  return target;
+}
+
+/// Writes `content` to `path` through a temporary file in the same directory and a
+/// rename, so a failure never leaves a partial file under the final name. A symbolic
+/// link is followed (its target is replaced, the link stays); an existing target must
+/// be a regular file (a directory, device, FIFO or socket is refused before anything
+/// is written, see checkOutputFile()) and keeps its permission bits.
+inline void writeFileAtomically(const std::filesystem::path& path, const std::string& content) {
+  namespace fs = std::filesystem;
+  const fs::path target = checkOutputFile(path);
+  const std::string name = printable(path.string());
+  std::error_code ec;
+  const fs::file_status st = fs::status(target, ec);
+  const bool exists = fs::exists(st);
+  // A name of our own beside the target (same file system, so the rename is atomic),
+  // created exclusively ("x": fails if anything, even a link, already has that name),
+  // so that two writers never share it and a user's own file is never overwritten.
+  std::random_device entropy;
+  fs::path tmp;
+  std::FILE* file = nullptr;
+  int error = 0;
+  for (int attempt = 0; attempt < 8 && file == nullptr; ++attempt) {
+    tmp = target;
+    tmp += ".tmp-" + std::to_string(entropy());
+    errno = 0;
+    file = std::fopen(tmp.string().c_str(), "wbx");
+    error = errno;
+    if (file == nullptr && error != EEXIST) break;
+  }
+  IMUJOINT_CHECK(file != nullptr, name, ": cannot open for writing (through ", printable(tmp.string()), ": ",
+                 std::generic_category().message(error), "); expected a writable path");
+  const bool written = std::fwrite(content.data(), 1, content.size(), file) == content.size();
+  error = errno;
+  const bool closed = std::fclose(file) == 0;
+  if (!closed && written) error = errno;
+  if (!written || !closed) {
+    fs::remove(tmp, ec);
+    imujoint::detail::fail(name, ": write error (", std::generic_category().message(error), ")");
+  }
+  if (exists) fs::permissions(tmp, st.permissions(), fs::perm_options::replace, ec);  // best effort
+  fs::rename(tmp, target, ec);
   if (ec) {
-    std::filesystem::remove(tmp, ec);
-    imujoint::detail::fail(path.string(), ": cannot rename the temporary file into place");
+    const std::string why = ec.message();
+    fs::remove(tmp, ec);
+    imujoint::detail::fail(name, ": cannot rename the temporary file into place (", why, ")");
   }
 }
 

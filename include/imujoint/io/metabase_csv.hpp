@@ -12,6 +12,7 @@
 /// the library's units); repeated epochs are kept (dropRepeatedEpochs() removes them,
 /// as the paper's authors did); epochs going backwards are an error. Reader errors name
 /// the file and the line: "thigh_acc.csv line 17: expected 6 comma-separated fields, got 5".
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -26,6 +27,16 @@ namespace imujoint::io {
 
 /// What a MetaBase file holds.
 enum class MetabaseQuantity { Acceleration, AngularRate };
+
+/// Physical limits of a MetaBase value: 100 times the MetaMotion sensor ranges
+/// (±16 g, ±2000 deg/s). A value beyond them is no measurement (a corrupted file),
+/// so the reader refuses it like a non-finite one.
+inline constexpr double kMetabaseMaxAbsG = 1600.0;               ///< [g]
+inline constexpr double kMetabaseMaxAbsDegPerSecond = 200000.0;  ///< [deg/s]
+/// Epochs the reader and writer accept: 1970-01-01 to 9999-12-31 (ms, UTC).
+inline constexpr std::int64_t kMetabaseMaxEpochMs = 253402300799999;
+/// UTC offsets of the timestamp column the writer accepts: ±23:59 (min).
+inline constexpr int kMetabaseMaxOffsetMinutes = 23 * 60 + 59;
 
 /// One MetaBase stream: epoch milliseconds and three axes in the file's units.
 struct MetabaseStream {
@@ -101,17 +112,22 @@ inline std::string metabaseHeader(MetabaseQuantity q, int utcOffsetMinutes) {
          unit + "),y-axis (" + unit + "),z-axis (" + unit + ")";
 }
 
-/// Writes a MetaBase CSV (values rounded to 3 decimals, the export's resolution),
-/// through a temporary file and a rename. Throws imujoint::Error for mismatched sizes,
-/// non-finite values or epochs going backwards, before anything is written.
-inline void writeMetabaseCsv(const std::filesystem::path& path, const MetabaseStream& s) {
+/// The text of a MetaBase CSV (values rounded to 3 decimals, the export's resolution).
+/// Throws imujoint::Error for mismatched sizes, non-finite values, epochs going
+/// backwards or outside 1970..9999, or a UTC offset beyond ±23:59; `name` goes into errors.
+inline std::string metabaseCsvText(const MetabaseStream& s, const std::string& name = "MetaBase stream") {
+  const std::string file = csvtext::printable(name);
   const std::size_t n = s.epochMs.size();
-  IMUJOINT_CHECK(static_cast<std::size_t>(s.values.rows()) == n, path.string(), ": ", n, " epochs but ",
+  IMUJOINT_CHECK(static_cast<std::size_t>(s.values.rows()) == n, file, ": ", n, " epochs but ",
                  s.values.rows(), " value rows; expected one row per epoch");
+  IMUJOINT_CHECK(std::abs(s.utcOffsetMinutes) <= kMetabaseMaxOffsetMinutes, file, ": UTC offset ",
+                 s.utcOffsetMinutes, " min; expected at most ±", kMetabaseMaxOffsetMinutes);
   for (std::size_t k = 0; k < n; ++k) {
-    IMUJOINT_CHECK(k == 0 || s.epochMs[k] >= s.epochMs[k - 1], path.string(), ": epoch goes backwards at sample ", k,
+    IMUJOINT_CHECK(s.epochMs[k] >= 0 && s.epochMs[k] <= kMetabaseMaxEpochMs, file, ": epoch ", s.epochMs[k],
+                   " ms at sample ", k, "; expected 0..", kMetabaseMaxEpochMs, " (1970 to 9999)");
+    IMUJOINT_CHECK(k == 0 || s.epochMs[k] >= s.epochMs[k - 1], file, ": epoch goes backwards at sample ", k,
                    "; expected non-decreasing epochs");
-    IMUJOINT_CHECK(s.values.row(static_cast<Eigen::Index>(k)).allFinite(), path.string(),
+    IMUJOINT_CHECK(s.values.row(static_cast<Eigen::Index>(k)).allFinite(), file,
                    ": non-finite value at sample ", k, "; expected finite numbers");
   }
   std::string out;
@@ -131,14 +147,21 @@ inline void writeMetabaseCsv(const std::filesystem::path& path, const MetabaseSt
     }
     out += '\n';
   }
-  csvtext::writeFileAtomically(path, out);
+  return out;
 }
 
-/// Reads a MetaBase CSV. Blank lines are skipped; any other malformed line throws
-/// imujoint::Error naming the file and the line.
-inline MetabaseStream readMetabaseCsv(const std::filesystem::path& path) {
-  const std::string name = path.string();
-  const std::string text = csvtext::readFile(path);
+/// Writes metabaseCsvText() to `path` through a temporary file and a rename; nothing
+/// is written when the stream is refused.
+inline void writeMetabaseCsv(const std::filesystem::path& path, const MetabaseStream& s) {
+  csvtext::writeFileAtomically(path, metabaseCsvText(s, path.string()));
+}
+
+/// Parses the text of a MetaBase CSV; `file` (its name) goes into the errors. Blank
+/// lines are skipped; any other malformed line throws imujoint::Error naming the file
+/// and the line, with the offending field escaped (csvtext::printable). Refused as
+/// well: epochs outside 1970..9999 and values beyond the physical limits above.
+inline MetabaseStream parseMetabaseCsv(std::string_view text, const std::string& file) {
+  const std::string name = csvtext::printable(file);
   csvtext::LineReader lines(text);
   std::string_view line;
   std::vector<std::string_view> f;
@@ -149,28 +172,35 @@ inline MetabaseStream readMetabaseCsv(const std::filesystem::path& path) {
                  f.size(), " fields");
   MetabaseStream s;
   const std::string_view f0 = csvtext::trim(f[0]), f1 = csvtext::trim(f[1]), f3 = csvtext::trim(f[3]);
-  IMUJOINT_CHECK(f0 == "epoc (ms)" || f0 == "epoch (ms)", name, " line 1: first column '", std::string(f0),
+  IMUJOINT_CHECK(f0 == "epoc (ms)" || f0 == "epoch (ms)", name, " line 1: first column '", csvtext::printable(f0),
                  "', expected 'epoc (ms)'");
+  IMUJOINT_CHECK(f1.substr(0, 9) == "timestamp", name, " line 1: second column '", csvtext::printable(f1),
+                 "', expected 'timestamp (+hhmm)'");
+  IMUJOINT_CHECK(csvtext::trim(f[2]) == "elapsed (s)", name, " line 1: third column '",
+                 csvtext::printable(csvtext::trim(f[2])), "', expected 'elapsed (s)'");
   if (f3 == "x-axis (g)") {
     s.quantity = MetabaseQuantity::Acceleration;
   } else if (f3 == "x-axis (deg/s)") {
     s.quantity = MetabaseQuantity::AngularRate;
   } else {
-    imujoint::detail::fail(name, " line 1: fourth column '", std::string(f3), "', expected 'x-axis (g)' or 'x-axis (deg/s)'");
+    imujoint::detail::fail(name, " line 1: fourth column '", csvtext::printable(f3), "', expected 'x-axis (g)' or 'x-axis (deg/s)'");
   }
   // The y and z columns must carry the same unit as x.
   const std::string unit = s.quantity == MetabaseQuantity::Acceleration ? "(g)" : "(deg/s)";
   for (std::size_t i = 4; i < 6; ++i) {
     const std::string expectedColumn = std::string(i == 4 ? "y" : "z") + "-axis " + unit;
     IMUJOINT_CHECK(csvtext::trim(f[i]) == expectedColumn, name, " line 1: column ", i + 1, " '",
-                   std::string(csvtext::trim(f[i])), "', expected '", expectedColumn, "'");
+                   csvtext::printable(csvtext::trim(f[i])), "', expected '", expectedColumn, "'");
   }
   // "timestamp (+0200)": the offset is informative only (epoc is UTC); keep it when present.
   std::int64_t hours = 0, minutes = 0;
   if (f1.size() == 17 && f1.substr(0, 11) == "timestamp (" && (f1[11] == '+' || f1[11] == '-') &&
-      csvtext::parseInt(f1.substr(12, 2), hours) && csvtext::parseInt(f1.substr(14, 2), minutes)) {
+      csvtext::parseInt(f1.substr(12, 2), hours) && csvtext::parseInt(f1.substr(14, 2), minutes) && hours >= 0 &&
+      hours <= 23 && minutes >= 0 && minutes <= 59) {
     s.utcOffsetMinutes = static_cast<int>((f1[11] == '-' ? -1 : 1) * (60 * hours + minutes));
   }
+  const char* unitName = s.quantity == MetabaseQuantity::Acceleration ? "g" : "deg/s";
+  const double limit = s.quantity == MetabaseQuantity::Acceleration ? kMetabaseMaxAbsG : kMetabaseMaxAbsDegPerSecond;
   std::vector<double> values;
   values.reserve(text.size() / 20);
   s.epochMs.reserve(text.size() / 60);
@@ -181,22 +211,31 @@ inline MetabaseStream readMetabaseCsv(const std::filesystem::path& path) {
     IMUJOINT_CHECK(f.size() == 6, name, " line ", no, ": expected 6 comma-separated fields, got ", f.size());
     std::int64_t epoch = 0;
     IMUJOINT_CHECK(csvtext::parseInt(f[0], epoch), name, " line ", no, ", field 1 (epoc (ms)): '",
-                   std::string(f[0]), "' is not an integer");
+                   csvtext::printable(f[0]), "' is not an integer");
+    IMUJOINT_CHECK(epoch >= 0 && epoch <= kMetabaseMaxEpochMs, name, " line ", no, ", field 1 (epoc (ms)): ", epoch,
+                   " is outside 0..", kMetabaseMaxEpochMs, " (1970 to 9999)");
     IMUJOINT_CHECK(s.epochMs.empty() || epoch >= s.epochMs.back(), name, " line ", no, ": epoch ", epoch,
                    " is before the previous line's ", s.epochMs.empty() ? 0 : s.epochMs.back(),
                    "; expected non-decreasing epochs (repeats are allowed)");
     s.epochMs.push_back(epoch);
     for (int i = 0; i < 3; ++i) {
       double v = 0.0;
-      IMUJOINT_CHECK(csvtext::parseDouble(f[static_cast<std::size_t>(3 + i)], v) && std::isfinite(v), name, " line ",
-                     no, ", field ", 4 + i, ": '", std::string(f[static_cast<std::size_t>(3 + i)]),
-                     "' is not a finite number");
+      const std::string_view field = f[static_cast<std::size_t>(3 + i)];
+      IMUJOINT_CHECK(csvtext::parseDouble(field, v) && std::isfinite(v), name, " line ", no, ", field ", 4 + i,
+                     ": '", csvtext::printable(field), "' is not a finite number");
+      IMUJOINT_CHECK(std::abs(v) <= limit, name, " line ", no, ", field ", 4 + i, ": ", csvtext::numberText(v), " ",
+                     unitName, " is beyond the physical limit ±", limit, " ", unitName, " (100 times the sensor range)");
       values.push_back(v);
     }
   }
   IMUJOINT_CHECK(!s.epochMs.empty(), name, ": no data rows after the header; expected at least one sample");
   s.values = Eigen::Map<const Samples3<double>>(values.data(), static_cast<Eigen::Index>(s.epochMs.size()), 3);
   return s;
+}
+
+/// Reads a MetaBase CSV file (parseMetabaseCsv() on its text).
+inline MetabaseStream readMetabaseCsv(const std::filesystem::path& path) {
+  return parseMetabaseCsv(csvtext::readFile(path), path.string());
 }
 
 /// Keeps the first sample of every run of equal epochs (the authors' handling of repeats).

@@ -39,23 +39,34 @@ inline std::string referenceHeader() {
   return h;
 }
 
-/// Writes reference.csv (time 6 decimals, matrix entries 9, pedal 6; `nan` for occluded),
-/// through a temporary file and a rename. Throws imujoint::Error for mismatched sizes or
-/// times that are not finite and strictly increasing, before anything is written.
-inline void writeReferenceCsv(const std::filesystem::path& path, const ReferenceTable& t) {
+/// The text of reference.csv (time 6 decimals, matrix entries 9, pedal 6; `nan` for
+/// occluded). Throws imujoint::Error for mismatched sizes or times that are not finite
+/// and strictly increasing once written (so readReferenceCsv() reads back every table
+/// this writes); `name` goes into the errors.
+inline std::string referenceCsvText(const ReferenceTable& t, const std::string& name = "reference table") {
+  const std::string file = csvtext::printable(name);
   const std::size_t n = t.time.size();
   IMUJOINT_CHECK(t.thigh.size() == n && t.shank.size() == n && static_cast<std::size_t>(t.pedal.rows()) == n,
-                 path.string(), ": ", n, " times but ", t.thigh.size(), " thigh, ", t.shank.size(), " shank and ",
+                 file, ": ", n, " times but ", t.thigh.size(), " thigh, ", t.shank.size(), " shank and ",
                  t.pedal.rows(), " pedal rows; expected one of each per frame");
   for (std::size_t k = 0; k < n; ++k)
-    IMUJOINT_CHECK(std::isfinite(t.time[k]) && (k == 0 || t.time[k] > t.time[k - 1]), path.string(),
-                   ": time ", t.time[k], " at frame ", k, "; expected finite, strictly increasing times");
+    IMUJOINT_CHECK(std::isfinite(t.time[k]) && (k == 0 || t.time[k] > t.time[k - 1]), file,
+                   ": time ", csvtext::numberText(t.time[k]), " at frame ", k, "; expected finite, strictly increasing times");
   std::string out;
   out.reserve(256 + n * 240);
   out += referenceHeader();
   out += '\n';
+  double previous = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t at = out.size();
     csvtext::appendFixed(out, t.time[k], 6);
+    // The reader needs strictly increasing times as written (6 decimals), not only as given.
+    double written = 0.0;
+    csvtext::parseDouble(std::string_view(out).substr(at), written);
+    IMUJOINT_CHECK(k == 0 || written > previous, file, ": time ", csvtext::numberText(t.time[k]), " at frame ", k,
+                   " is written as ", out.substr(at), ", not after the previous frame's; expected times at least "
+                   "1e-6 s apart");
+    previous = written;
     for (const Mat3<double>* m : {&t.thigh[k], &t.shank[k]})
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) {
@@ -68,13 +79,19 @@ inline void writeReferenceCsv(const std::filesystem::path& path, const Reference
     }
     out += '\n';
   }
-  csvtext::writeFileAtomically(path, out);
+  return out;
 }
 
-/// Reads reference.csv; the header must name the 22 columns in order. Errors name the file and line.
-inline ReferenceTable readReferenceCsv(const std::filesystem::path& path) {
-  const std::string name = path.string();
-  const std::string text = csvtext::readFile(path);
+/// Writes referenceCsvText() to `path` through a temporary file and a rename; nothing
+/// is written when the table is refused.
+inline void writeReferenceCsv(const std::filesystem::path& path, const ReferenceTable& t) {
+  csvtext::writeFileAtomically(path, referenceCsvText(t, path.string()));
+}
+
+/// Parses the text of reference.csv; the header must name the 22 columns in order.
+/// Errors name `file`, the line and the column, with the offending field escaped.
+inline ReferenceTable parseReferenceCsv(std::string_view text, const std::string& file) {
+  const std::string name = csvtext::printable(file);
   csvtext::LineReader lines(text);
   std::string_view line;
   IMUJOINT_CHECK(lines.next(line), name, " line 1: empty file; expected the reference.csv header");
@@ -86,7 +103,7 @@ inline ReferenceTable readReferenceCsv(const std::filesystem::path& path) {
   IMUJOINT_CHECK(f.size() == expected.size(), name, " line 1: header has ", f.size(), " fields, expected ",
                  expected.size(), " (", header, ")");
   for (std::size_t i = 0; i < f.size(); ++i)
-    IMUJOINT_CHECK(csvtext::trim(f[i]) == expected[i], name, " line 1, column ", i + 1, ": '", std::string(f[i]),
+    IMUJOINT_CHECK(csvtext::trim(f[i]) == expected[i], name, " line 1, column ", i + 1, ": '", csvtext::printable(f[i]),
                    "', expected '", std::string(expected[i]), "'");
   ReferenceTable t;
   std::vector<double> pedal;
@@ -96,7 +113,7 @@ inline ReferenceTable readReferenceCsv(const std::filesystem::path& path) {
     if (s.empty() || s == "nan" || s == "NaN" || s == "NAN") return nan;
     double v = 0.0;
     IMUJOINT_CHECK(csvtext::parseDouble(s, v), name, " line ", no, ", field ", col + 1, " (", std::string(expected[col]),
-                   "): '", std::string(field), "' is not a number");
+                   "): '", csvtext::printable(field), "' is not a number");
     return v;
   };
   while (lines.next(line)) {
@@ -107,7 +124,8 @@ inline ReferenceTable readReferenceCsv(const std::filesystem::path& path) {
                    " comma-separated fields, got ", f.size());
     const double time = value(f[0], no, 0);
     IMUJOINT_CHECK(std::isfinite(time) && (t.time.empty() || time > t.time.back()), name, " line ", no, ": time_s ",
-                   time, "; expected finite and greater than the previous line's");
+                   csvtext::numberText(time), t.time.empty() ? "" : " after ",
+                   t.time.empty() ? std::string() : csvtext::numberText(t.time.back()), "; expected finite and greater than the previous line's");
     t.time.push_back(time);
     Mat3<double> th, sh;
     for (int r = 0; r < 3; ++r)
@@ -122,6 +140,11 @@ inline ReferenceTable readReferenceCsv(const std::filesystem::path& path) {
   IMUJOINT_CHECK(!t.time.empty(), name, ": no data rows after the header; expected at least one frame");
   t.pedal = Eigen::Map<const Samples3<double>>(pedal.data(), static_cast<Eigen::Index>(t.time.size()), 3);
   return t;
+}
+
+/// Reads reference.csv (parseReferenceCsv() on the file's text).
+inline ReferenceTable readReferenceCsv(const std::filesystem::path& path) {
+  return parseReferenceCsv(csvtext::readFile(path), path.string());
 }
 
 }  // namespace imujoint::io

@@ -45,7 +45,8 @@ inline io::ReferenceTable toReference(const OpticalStream& o) {
 inline void writeRecording(const Recording& r, const std::filesystem::path& dir, int utcOffsetMinutes, bool reference) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  IMUJOINT_CHECK(!ec && std::filesystem::is_directory(dir), dir.string(), ": cannot create the session directory (",
+  IMUJOINT_CHECK(!ec && std::filesystem::is_directory(dir), io::csvtext::printable(dir.string()),
+                 ": cannot create the session directory (",
                  ec ? ec.message() : std::string("exists and is not a directory"), ")");
   io::writeMetabaseCsv(dir / "thigh_acc.csv", toMetabase(r.thigh.acc, false, utcOffsetMinutes));
   io::writeMetabaseCsv(dir / "thigh_gyro.csv", toMetabase(r.thigh.gyro, true, utcOffsetMinutes));
@@ -257,15 +258,58 @@ inline std::string truthCsv(const Session& s) {
   return out;
 }
 
+/// What writeSession() does when the session directory exists and is not empty.
+enum class OnExisting {
+  Refuse,   ///< throw imujoint::Error and change nothing (the default)
+  Replace,  ///< replace the whole directory (its other files go too)
+};
+
+namespace detail {
+
+/// `message` with every occurrence of `from` replaced by `to`.
+inline std::string replaceAll(std::string message, const std::string& from, const std::string& to) {
+  for (std::size_t at = message.find(from); !from.empty() && at != std::string::npos;
+       at = message.find(from, at + to.size()))
+    message.replace(at, from.size(), to);
+  return message;
+}
+
+}  // namespace detail
+
 /// Writes the whole session directory (creating it and alignment/ when needed).
 /// Everything is first written into a sibling staging directory and moved into
-/// `dir` only once all files exist, so a failure (full disk, bad path) leaves no
-/// half-written session behind: `dir` is either untouched or complete.
-inline void writeSession(const Session& s, const std::filesystem::path& dir) {
+/// place only once all files exist, so a failure (full disk, bad path) leaves no
+/// half-written session behind: `dir` is either untouched or complete. A symbolic
+/// link is followed (the session goes to its target). An existing empty directory
+/// is replaced; an existing non-empty one is refused unless `onExisting` is
+/// OnExisting::Replace, which swaps the whole directory for the new session (the
+/// old one is renamed aside, the new one renamed in, the old one removed), so no
+/// stale file of an older session survives. Errors name `dir`, never the staging path.
+inline void writeSession(const Session& s, const std::filesystem::path& dir,
+                         OnExisting onExisting = OnExisting::Refuse) {
   namespace fs = std::filesystem;
-  const fs::path target = dir.has_filename() ? dir : dir.parent_path();  // "out/" -> "out"
-  fs::path staging = target;
-  staging += ".partial-" + std::to_string(std::random_device{}());
+  const std::string shown = io::csvtext::printable(dir.string());
+  const fs::path given = io::csvtext::resolveOutputPath(dir);
+  const fs::path target = given.has_filename() ? given : given.parent_path();  // "out/" -> "out"
+  IMUJOINT_CHECK(!target.empty() && target.has_filename() && target.filename() != "." && target.filename() != "..",
+                 shown, ": expected a session directory name");
+  std::error_code ec;
+  const fs::file_status st = fs::status(target, ec);
+  IMUJOINT_CHECK(!fs::exists(st) || fs::is_directory(st), shown, ": is ", io::csvtext::fileKind(st),
+                 "; expected a directory (or a new path) for the session");
+  const bool existing = fs::exists(st);
+  IMUJOINT_CHECK(!existing || onExisting == OnExisting::Replace || fs::is_empty(target, ec), shown,
+                 ": exists and is not empty; expected a new or empty directory (OnExisting::Replace replaces it "
+                 "whole)");
+  ec.clear();
+  if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
+  IMUJOINT_CHECK(!ec && (!target.has_parent_path() || fs::is_directory(target.parent_path())), shown,
+                 ": cannot create the session directory (", ec ? ec.message() : std::string("parent is not a directory"),
+                 "); expected a writable path");
+  const std::string suffix = std::to_string(std::random_device{}());
+  fs::path staging = target, old = target;
+  staging += ".partial-" + suffix;
+  old += ".old-" + suffix;
   const auto writeAll = [&](const fs::path& into) {
     const int offset = s.params.clock.utcOffsetMinutes;
     detail::writeRecording(s.trial, into, offset, s.params.optical.enabled);
@@ -274,30 +318,30 @@ inline void writeSession(const Session& s, const std::filesystem::path& dir) {
     io::csvtext::writeFileAtomically(into / "truth.json", truthJson(s));
     io::csvtext::writeFileAtomically(into / "truth.csv", truthCsv(s));
   };
-  std::error_code ec;
-  if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
-  IMUJOINT_CHECK(!ec && (!target.has_parent_path() || fs::is_directory(target.parent_path())), target.string(),
-                 ": cannot create the session directory (", ec ? ec.message() : std::string("parent is not a directory"),
-                 "); expected a writable path");
+  const std::string stagingShown = io::csvtext::printable(staging.string());
+  const std::string targetShown = io::csvtext::printable(target.string());
   try {
     writeAll(staging);
-    if (!fs::exists(target)) {
+    if (existing) {
+      fs::rename(target, old);  // throws, with the staging directory removed below
+      fs::rename(staging, target, ec);
+      if (ec) {
+        fs::rename(old, target);
+        imujoint::detail::fail(shown, ": cannot move the new session into place (", ec.message(), ")");
+      }
+      fs::remove_all(old, ec);
+    } else {
       fs::rename(staging, target);
-      return;
     }
-    IMUJOINT_CHECK(fs::is_directory(target), target.string(), " exists and is not a directory; expected a directory "
-                   "(or a new path) for the session");
-    // An existing directory keeps its other files; ours replace their namesakes.
-    for (const char* sub : {"", "alignment"}) {
-      if (!fs::is_directory(staging / sub)) continue;
-      fs::create_directories(target / sub);
-      for (const auto& entry : fs::directory_iterator(staging / sub))
-        if (entry.is_regular_file()) fs::rename(entry.path(), target / sub / entry.path().filename());
-    }
+  } catch (const Error& e) {
     fs::remove_all(staging, ec);
-  } catch (...) {
+    const std::string what = e.what();
+    const std::string prefix = "imujoint: ";
+    throw Error(detail::replaceAll(what.substr(what.rfind(prefix, 0) == 0 ? prefix.size() : 0), stagingShown,
+                                   targetShown));
+  } catch (const fs::filesystem_error& e) {
     fs::remove_all(staging, ec);
-    throw;
+    imujoint::detail::fail(shown, ": cannot write the session directory (", e.code().message(), ")");
   }
 }
 

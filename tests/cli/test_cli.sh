@@ -1,0 +1,112 @@
+#!/usr/bin/env bash
+# The `imujoint` command against bad arguments and hostile files (issue 8): every
+# case checks the exit status and the one-line "imujoint: ..." message on stderr,
+# and that no partial output was written.
+#   bash tests/cli/test_cli.sh path/to/imujoint scratch-dir
+set -uo pipefail
+bin=$1
+work=$2
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+failures=0
+cases=0
+
+# expect STATUS 'substring of stderr' -- args...
+expect() {
+  local status=$1 message=$2
+  shift 3
+  cases=$((cases + 1))
+  "$bin" "$@" >stdout.txt 2>stderr.txt
+  local got=$?
+  local err
+  err=$(cat stderr.txt)
+  if [[ $got -ne $status ]]; then
+    echo "FAIL [$*]: exit $got, expected $status; stderr: $err"; failures=$((failures + 1)); return
+  fi
+  if [[ -n $message && $err != *"$message"* ]]; then
+    echo "FAIL [$*]: stderr lacks '$message': $err"; failures=$((failures + 1)); return
+  fi
+  if [[ $status -ne 0 && $err != imujoint:* ]]; then
+    echo "FAIL [$*]: stderr does not start with 'imujoint:': $err"; failures=$((failures + 1)); return
+  fi
+  if LC_ALL=C grep -q $'[\x01-\x08\x0b-\x1f\x7f]' stderr.txt; then
+    echo "FAIL [$*]: raw control bytes in stderr"; failures=$((failures + 1)); return
+  fi
+}
+check() {  # check 'description' command...
+  cases=$((cases + 1))
+  local what=$1
+  shift
+  if ! "$@"; then echo "FAIL: $what"; failures=$((failures + 1)); fi
+}
+
+header='t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z'
+{ echo "$header"; for i in $(seq 0 99); do printf '%d.%02d,0.01,0,0,0,0,9.81\n' $((i / 100)) $((i % 100)); done; } > good.csv
+
+# ---- subcommands and options
+expect 2 "unknown subcommand 'frobnicate'; expected one of simulate, demo, orient" -- frobnicate
+expect 2 "A subcommand is required" --
+expect 2 "--seed: '-1' is not an integer in 0..18446744073709551615" -- simulate --seed -1 --out s
+expect 2 "--seed: '18446744073709551616' is not an integer" -- simulate --seed 18446744073709551616 --out s
+expect 2 "--seed: '' is not an integer" -- simulate --seed "" --out s
+expect 2 "--seed: ' 5' is not an integer" -- simulate --seed " 5" --out s
+expect 2 "--minutes: 'nan' is not a number of minutes" -- simulate --minutes nan --out s
+expect 2 "--seed: '1\\r2' is not an integer" -- simulate --seed $'1\r2' --out s
+check "nothing written for refused arguments" test ! -e s
+expect 1 "--out is empty; expected a directory path" -- simulate --out ""
+
+# ---- simulate into an existing directory
+expect 0 "" -- simulate --minutes 0.01 --seed 18446744073709551615 --out s
+check "simulate wrote the session" test -f s/thigh_acc.csv -a -f s/truth.json -a -f s/alignment/reference.csv
+echo stale > s/stale.txt
+expect 1 "s: exists and is not empty; expected a new or empty directory, or --force" -- simulate --minutes 0.01 --out s
+check "refused simulate left the directory alone" test -f s/stale.txt
+expect 0 "" -- simulate --minutes 0.01 --out s --force
+check "--force replaced the whole directory" test ! -e s/stale.txt -a -f s/truth.json
+check "no staging directory left" bash -c '! ls -d s.partial-* s.old-* 2>/dev/null | grep -q .'
+echo x > plainfile
+expect 1 "plainfile: is a regular file; expected a directory" -- simulate --minutes 0.01 --out plainfile --force
+
+# ---- orient: paths
+expect 1 ".: is a directory; expected a readable file" -- orient --input . --out o.csv
+expect 1 "missing.csv: cannot open for reading" -- orient --input missing.csv --out o.csv
+mkdir -p outdir
+expect 1 "outdir: is a directory; expected a regular file (or a new name) to write" -- orient --input good.csv --out outdir
+mkfifo fifo
+expect 1 "fifo: is a FIFO; expected a regular file" -- orient --input good.csv --out fifo
+check "FIFO still a FIFO" test -p fifo
+expect 1 "empty output path" -- orient --input good.csv --out ""
+mkdir -p real
+ln -s real/target.csv link.csv
+expect 0 "" -- orient --input good.csv --out link.csv
+check "a symlink --out stays a link, its target is written" test -L link.csv -a -f real/target.csv
+check "orient wrote 101 lines" test "$(wc -l < real/target.csv)" -eq 101
+
+# ---- orient: rates
+expect 1 "--rate = 1e-300 Hz; expected 1 to 10000 Hz" -- orient --input good.csv --rate 1e-300 --out r.csv
+expect 1 "--rate = 20000 Hz; expected 1 to 10000 Hz" -- orient --input good.csv --rate 20000 --out r.csv
+expect 1 "--rate = nan Hz" -- orient --input good.csv --rate nan --out r.csv
+{ echo "$header"; echo "0,0,0,0,0,0,9.81"; echo "5e-324,0,0,0,0,0,9.81"; echo "1e-323,0,0,0,0,0,9.81"; } > tiny_steps.csv
+expect 1 "median time step of t_s = 5e-324 s gives a rate of inf Hz" -- orient --input tiny_steps.csv --out r.csv
+check "no output for refused rates" test ! -e r.csv
+
+# ---- orient: hostile files
+{ echo "$header"; echo "1e155,0,0,0,0,0,9.81"; echo "2e155,0,0,0,0,0,9.81"; } > huge_time.csv
+expect 1 "huge_time.csv: the median step of t_s gives a rate of 1e-155 Hz; expected 1 to 10000 Hz" -- \
+  orient --input huge_time.csv --out huge.csv
+check "no output for a refused derived rate" test ! -e huge.csv
+expect 0 "" -- orient --input huge_time.csv --rate 100 --out huge.csv
+check "t_s of 1e155 written as digits only" bash -c "tail -n +2 huge.csv | LC_ALL=C grep -qv '^[0-9.,e+-]*\$' && exit 1 || exit 0"
+check "t_s of 1e155 written in full (156 digits, 6 decimals)" \
+  bash -c "tail -n +2 huge.csv | head -1 | grep -Eq '^1[0-9]{155}[.][0-9]{6},'"
+{ echo "# c"; echo "$header"; echo "1.0000002,0,0,0,0,0,9.81"; echo; echo "1.0000001,0,0,0,0,0,9.81"; } > back.csv
+expect 1 "back.csv:5: t_s = 1.0000001 after 1.0000002" -- orient --input back.csv --out b.csv
+printf '%s\n0,0,0,0,0,0,9.81\n0.01,0,0\f\v,0,0,0,9.81\n' "$header" > ctrl.csv
+expect 1 "ctrl.csv:3: column 'gyr_y' = '0\\f\\v'" -- orient --input ctrl.csv --out c.csv
+printf '%s\n0,0,0,0,0,0,9.81\n0.01,0,0,0,0,0,9\0x\n' "$header" > nul.csv
+expect 1 "nul.csv:3: column 'acc_z' = '9\\0x'" -- orient --input nul.csv --out c.csv
+echo "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,t_s" > dup.csv; echo "0,0,0,0,0,0,9.81,1" >> dup.csv
+expect 1 "dup.csv:1: header names column 't_s' twice (columns 1 and 8)" -- orient --input dup.csv --out c.csv
+check "no output for refused files" test ! -e b.csv -a ! -e c.csv
+
+echo "cli: $cases cases, $failures failed"
+[[ $failures -eq 0 ]]
