@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include <imujoint/io.hpp>
+#include <imujoint/signal/sample_rate.hpp>
 #include <imujoint/sim.hpp>
 
 #include "support.hpp"
@@ -324,8 +325,8 @@ TEST_CASE("readers: a directory as input says so (defect 5)") {
 TEST_CASE("medianSampleRate: steps of 5e-324 s give an error naming the step, not 'inf Hz' as a rate") {
   Series<double> t(3);
   t << 0.0, 5e-324, 1e-323;
-  CHECK_THROWS_WITH_AS(io::medianSampleRate(t, "f.csv"),
-                       doctest::Contains("f.csv: median time step of t_s = 5e-324 s gives a rate of inf Hz; expected"),
+  CHECK_THROWS_WITH_AS(medianSampleRate(t, "f.csv"),
+                       doctest::Contains("f.csv: median time step of t_s = 4.94066e-324 s gives a rate of inf Hz; expected"),
                        Error);
 }
 

@@ -86,7 +86,7 @@ expect 1 "--rate = 1e-300 Hz; expected 1 to 10000 Hz" -- orient --input good.csv
 expect 1 "--rate = 20000 Hz; expected 1 to 10000 Hz" -- orient --input good.csv --rate 20000 --out r.csv
 expect 1 "--rate = nan Hz" -- orient --input good.csv --rate nan --out r.csv
 { echo "$header"; echo "0,0,0,0,0,0,9.81"; echo "5e-324,0,0,0,0,0,9.81"; echo "1e-323,0,0,0,0,0,9.81"; } > tiny_steps.csv
-expect 1 "median time step of t_s = 5e-324 s gives a rate of inf Hz" -- orient --input tiny_steps.csv --out r.csv
+expect 1 "median time step of t_s = 4.94066e-324 s gives a rate of inf Hz" -- orient --input tiny_steps.csv --out r.csv
 check "no output for refused rates" test ! -e r.csv
 
 # ---- orient: hostile files
@@ -107,6 +107,29 @@ expect 1 "nul.csv:3: column 'acc_z' = '9\\0x'" -- orient --input nul.csv --out c
 echo "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,t_s" > dup.csv; echo "0,0,0,0,0,0,9.81,1" >> dup.csv
 expect 1 "dup.csv:1: header names column 't_s' twice (columns 1 and 8)" -- orient --input dup.csv --out c.csv
 check "no output for refused files" test ! -e b.csv -a ! -e c.csv
+
+# ---- orient: output that cannot be computed (never silent NaN)
+{ echo "$header"; for i in $(seq 10 29); do echo "0.$i,0,0,0,nan,0,9.81"; done; } > nan_acc.csv
+{ echo "$header"; for i in $(seq 10 29); do echo "0.$i,0,0,0,0,0,0"; done; } > zero_acc.csv
+for method in robust imufilter sora; do
+  expect 1 "nan_acc.csv: no orientation can be computed with --method $method: no row can start the filter (20 row(s): 20 with a non-finite value)" -- \
+    orient --input nan_acc.csv --method $method --out never.csv
+  expect 1 "zero_acc.csv: no orientation can be computed with --method $method: no row can start the filter (20 row(s): 20 with a zero accelerometer reading)" -- \
+    orient --input zero_acc.csv --method $method --out never.csv
+done
+check "no output when no orientation can be computed" test ! -e never.csv
+{ echo "$header"; echo "0.00,0,0,0,0,0,0"; echo "0.01,nan,0,0,0,0,9.81"; for i in $(seq 2 9); do echo "0.0$i,0,0,0,0,0,9.81"; done
+  echo "0.10,1e160,0,0,0,0,9.81"; echo "0.11,0,0,0,0,0,1e160"; echo "0.12,0,0,0,0,0,nan"; echo "0.13,0,0,0,0,0,9.81"; } > mixed.csv
+for method in robust imufilter; do
+  expect 0 "the first 2 row(s) (lines 2 to 3) come before the filter could start (1 with a non-finite value, 1 with a zero accelerometer reading): written as nan, the filter starts at line 4" -- \
+    orient --input mixed.csv --method $method --out mixed_$method.csv
+  check "$method: warns about the skipped samples by cause" \
+    grep -q "skipped 3 of 12 sample(s) after the start (1 with a non-finite value, 2 beyond the physical limits" stderr.txt
+  check "$method: nan only in the two rows before the start" test "$(grep -c nan mixed_$method.csv)" -eq 2
+done
+expect 0 "skipped 1 of 13 sample(s) after the start (1 beyond the physical limits" -- \
+  orient --input mixed.csv --method sora --out mixed_sora.csv
+check "sora: nan only in the row before the start" test "$(grep -c nan mixed_sora.csv)" -eq 1
 
 echo "cli: $cases cases, $failures failed"
 [[ $failures -eq 0 ]]

@@ -17,6 +17,7 @@
 #include <imujoint/io/metabase_csv.hpp>
 #include <imujoint/io/orient_csv.hpp>
 #include <imujoint/io/reference_csv.hpp>
+#include <imujoint/signal/sample_rate.hpp>
 
 namespace imujoint::fuzz {
 
@@ -89,7 +90,7 @@ inline void orient(std::string_view text) {
   require(n >= 1 && in.gyro.rows() == n && in.acc.rows() == n, "orient: rows");
   for (Eigen::Index i = 1; i < n; ++i) require(in.time(i) > in.time(i - 1), "orient: increasing time");
   try {
-    io::medianSampleRate(in.time, "fuzz.csv");
+    medianSampleRate(in.time, "fuzz.csv");
   } catch (const Error&) {
   }
   // The writer takes any values (here the input's own columns as "quaternions" and "up").

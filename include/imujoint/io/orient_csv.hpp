@@ -7,7 +7,9 @@
 ///    empty field parse as non-finite values (ErrorStateKalman skips such rows);
 ///    a header naming a column twice is an error;
 ///  - output: `t_s,qw,qx,qy,qz,up_x,up_y,up_z`, one row per input row, written to
-///    a temporary name and renamed at the end so a failure leaves no partial file.
+///    a temporary name and renamed at the end so a failure leaves no partial file;
+///    a row with no orientation (`imujoint orient`: only rows before the filter
+///    could start, which it names on stderr) holds `nan` in all seven columns.
 /// parse*() take the text (fuzz targets, tests), read*() a file; errors name the
 /// file and the line, with echoed fields escaped (csvtext::printable).
 /// The generic readCsvColumns() reads any named numeric columns the same way.
@@ -121,6 +123,7 @@ struct OrientInput {
   Series<double> time;     ///< t_s, seconds
   Samples3<double> gyro;   ///< rad/s, body frame
   Samples3<double> acc;    ///< m/s², physical sign
+  std::vector<std::size_t> lines;  ///< the file line of each row (1-based), for messages
 };
 
 /// Parses the text of an orient CSV (see the file comment); `name` goes into errors.
@@ -141,27 +144,12 @@ inline OrientInput parseOrientCsv(std::string_view text, const std::string& name
   in.time = m.col(0);
   in.gyro = m.middleCols(1, 3);
   in.acc = m.middleCols(4, 3);
+  in.lines = c.lines;
   return in;
 }
 
 /// Reads t_s, gyr_*, acc_* (non-finite values kept; see the file comment).
 inline OrientInput readOrientCsv(const std::string& path) { return parseOrientCsv(csvtext::readFile(path), path); }
-
-/// Sample rate (Hz) from the median step of strictly increasing times t (s),
-/// as readOrientCsv returns them; `name` (e.g. the file) goes into the error.
-/// Throws when the step gives no finite rate (e.g. steps of 5e-324 s).
-inline double medianSampleRate(const Series<double>& t, const std::string& name) {
-  const std::string file = csvtext::printable(name);
-  IMUJOINT_CHECK(t.size() >= 2, file, ": ", t.size(), " sample(s); expected at least 2 to derive the rate from t_s");
-  std::vector<double> steps(static_cast<std::size_t>(t.size() - 1));
-  for (Eigen::Index i = 1; i < t.size(); ++i) steps[static_cast<std::size_t>(i - 1)] = t(i) - t(i - 1);
-  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
-  const double dt = steps[steps.size() / 2];
-  IMUJOINT_CHECK(std::isfinite(dt) && dt > 0 && std::isfinite(1.0 / dt), file, ": median time step of t_s = ",
-                 csvtext::numberText(dt), " s gives a rate of ", csvtext::numberText(1.0 / dt),
-                 " Hz; expected finite, strictly increasing times with a finite rate");
-  return 1.0 / dt;
-}
 
 /// The text of an orient output CSV `t_s,qw,qx,qy,qz,up_x,up_y,up_z`: time (N, 6
 /// decimals), quaternions (N×4, w x y z, body -> global z up) and up (N×3, body
