@@ -420,3 +420,12 @@ TEST_CASE("writeSession through a symbolic link to a directory writes into the t
   CHECK(fs::exists(base / "real" / "truth.csv"));
   CHECK(names(base) == std::vector<std::string>{"link", "real"});
 }
+
+TEST_CASE("MetaBase header offset text for any int (no overflow at INT_MIN)") {
+  CHECK(io::csvtext::offsetText(0) == "+0000");
+  CHECK(io::csvtext::offsetText(120) == "+0200");
+  CHECK(io::csvtext::offsetText(-330) == "-0530");
+  CHECK(io::csvtext::offsetText(23 * 60 + 59) == "+2359");
+  // INT_MIN = -2147483648 min = -35791394 h 8 min.
+  CHECK(io::csvtext::offsetText(std::numeric_limits<int>::min()) == "-3579139408");
+}

@@ -96,11 +96,15 @@ inline void appendLocalTimestamp(std::string& out, std::int64_t epochMs, int off
   out.append(buf, sizeof buf);
 }
 
+/// "+hhmm" / "-hhmm" of an offset in minutes (any int: more hours just take more digits).
 inline std::string offsetText(int minutes) {
-  char buf[16];
-  const int a = minutes < 0 ? -minutes : minutes;
-  std::snprintf(buf, sizeof buf, "%c%02d%02d", minutes < 0 ? '-' : '+', a / 60, a % 60);
-  return buf;
+  const std::int64_t a = minutes < 0 ? -static_cast<std::int64_t>(minutes) : minutes;  // no overflow at INT_MIN
+  std::string out(1, minutes < 0 ? '-' : '+');
+  if (a / 60 < 10) out += '0';
+  appendInt(out, a / 60);
+  out += static_cast<char>('0' + a % 60 / 10);
+  out += static_cast<char>('0' + a % 10);
+  return out;
 }
 
 }  // namespace csvtext
