@@ -1,5 +1,11 @@
 add_subdirectory(cli)
 
+# The BROAD evaluation programs (not needed by the tests; the asan preset leaves them out).
+option(IMUJOINT_BUILD_EVALUATIONS "Build evaluate_broad and evaluate_robust" ON)
+if(NOT IMUJOINT_BUILD_EVALUATIONS)
+  return()
+endif()
+
 # evaluate_broad DIR: every orientation method on every BROAD trial CSV (docs/eskf-evaluation.md).
 add_executable(evaluate_broad evaluate_broad.cpp)
 target_link_libraries(evaluate_broad PRIVATE imujoint::imujoint)
