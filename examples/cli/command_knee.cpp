@@ -74,6 +74,10 @@ void runKneeSessions(const std::vector<std::pair<KneeInputs, std::filesystem::pa
   }
 }
 
+void runKneeOnSession(const std::filesystem::path& session, const std::filesystem::path& out, bool quiet) {
+  runKneeSessions({{KneeInputs::fromSession(session), out}}, quiet);
+}
+
 void addKneeCommand(CLI::App& app) {
   auto o = std::make_shared<KneeOptions>();
   CLI::App* cmd = app.add_subcommand("knee", "knee angle by the paper's methods and ours, with cycle statistics");

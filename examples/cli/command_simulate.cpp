@@ -1,5 +1,5 @@
 // `imujoint simulate` and `imujoint demo`: write a simulated pedalling session
-// directory (docs/simulator.md) and, for the demo, summarise it.
+// directory (docs/simulator.md); the demo summarises it and runs the knee pipeline on it.
 #include <charconv>
 #include <chrono>
 #include <cstdint>
@@ -151,8 +151,11 @@ void addSimulateCommand(CLI::App& app) {
     double seconds = 0.0;
     const sim::Session s = simulateAndWrite(*demoOptions, dir, seconds);
     printSummary(s, dir, seconds);
-    std::printf("knee pipeline: not available yet; the session above is ready for `imujoint knee --session %s`\n",
-                dir.string().c_str());
+    // The whole pipeline on it, as `imujoint knee --session DIR --out DIR/knee`: alignment recording ->
+    // misalignment, reference aligned in time, cycles, the statistics of the paper's Tables 1 and 2, plots.
+    const std::filesystem::path out = dir / "knee";
+    std::printf("\nknee pipeline (imujoint knee --session %s --out %s):\n", dir.string().c_str(), out.string().c_str());
+    runKneeOnSession(dir, out, false);
   });
 }
 
