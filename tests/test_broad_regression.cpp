@@ -26,6 +26,7 @@
 #include <imujoint/orientation/error_state_kalman.hpp>
 #include <imujoint/orientation/offline_smoother.hpp>
 #include <imujoint/io/orient_csv.hpp>
+#include <imujoint/metrics/inclination.hpp>
 
 #include <algorithm>
 #include <string>
@@ -69,20 +70,12 @@ double inclinationRmse(Method method, Eigen::Index start) {
     ErrorStateKalman<S> f(p, ts);
     out = f.batch(t.in.gyro.bottomRows(n).template cast<S>(), t.in.acc.bottomRows(n).template cast<S>());
   }
-  double sum = 0;
-  long count = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const auto row = t.truth.row(start + i);
-    if (row(4) != 1.0 || !row.head<4>().allFinite()) continue;
-    const Eigen::Vector3d upOpt =
-        Eigen::Quaterniond(row(0), row(1), row(2), row(3)).normalized().conjugate() * Eigen::Vector3d::UnitZ();
-    const Eigen::Vector3d e = out.up.row(i).transpose().template cast<double>();
-    const double a = std::atan2(e.cross(upOpt).norm(), e.dot(upOpt));
-    sum += a * a;
-    ++count;
-  }
-  REQUIRE(count > 10000);  // the metric covers most of the slice
-  return std::sqrt(sum / double(count)) * kDegPerRad;
+  // The BROAD metric of the library (metrics/inclination.hpp); every estimate must exist.
+  Eigen::Index counted = 0, notStarted = 0;
+  const double rmse = inclinationRmseDeg(out.up, t.truth.bottomRows(n), &counted, &notStarted);
+  REQUIRE(counted > 10000);  // the metric covers most of the slice
+  REQUIRE(notStarted == 0);
+  return rmse;
 }
 
 void checkMode(Method mode, double bound) {

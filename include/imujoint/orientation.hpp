@@ -6,6 +6,7 @@
 #include "imujoint/orientation/orientation_batch.hpp"
 #include "imujoint/orientation/sora_integrator.hpp"
 #include "imujoint/orientation/imufilter_eskf.hpp"
+#include "imujoint/orientation/robust_eskf_params.hpp"
 #include "imujoint/orientation/robust_eskf.hpp"
 #include "imujoint/orientation/offline_smoother.hpp"
 #include "imujoint/orientation/error_state_kalman.hpp"
