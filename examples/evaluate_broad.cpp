@@ -27,7 +27,7 @@ using namespace imujoint;
 double inclinationRmse(const Samples3<double>& up, const Eigen::MatrixXd& truth) { return inclinationRmseDeg(up, truth); }
 
 // VQF (6D, default parameters), online and offline, on the shared trials, measured on this machine with
-// VQF's own implementation (shared/data/broad/README.md), keyed by the trial number.
+// VQF's own implementation (measured with its published implementation, default parameters; BROAD: Laidig et al., Data 6(7):72, 2021), keyed by the trial number.
 const std::map<std::string, std::pair<double, double>> kVqf = {
     {"01", {0.599, 0.371}}, {"02", {0.429, 0.312}}, {"04", {0.787, 0.408}}, {"06", {0.804, 0.752}},
     {"07", {1.023, 0.959}}, {"09", {0.874, 0.840}}, {"11", {0.420, 0.261}}, {"12", {0.254, 0.193}},
