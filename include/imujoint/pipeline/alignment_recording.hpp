@@ -53,7 +53,8 @@ inline Series<double> opticalAngularSpeed(const std::vector<Mat3<double>>& r, co
 
 /// The misalignment of both bodies from an alignment recording. Throws
 /// imujoint::Error when the holds or the clock offset cannot be found.
-inline AlignmentEstimate estimateMisalignment(const io::SyncedRecording& imu, const io::ReferenceTable& ref,
+template <class Recording, class Table>
+AlignmentEstimate estimateMisalignment(const Recording& imu, const Table& ref,
                                               const AlignmentRecordingParams& p = {}) {
   IMUJOINT_CHECK(imu.thighGyro.rows() >= 100 && ref.time.size() >= 100, "estimateMisalignment: ",
                  imu.thighGyro.rows(), " IMU samples and ", ref.time.size(),

@@ -108,7 +108,8 @@ struct KneeMethodAngles {
 /// The windows found automatically: motion start (either gyro above the motion
 /// threshold), Ns the last window stable for both IMUs before it, Nc per IMU the
 /// least-variance window of ncLength samples before Ns' start.
-inline KneeWindows findKneeWindows(const TwoImuRecording& r, const KneeMethodsParams& p = {}) {
+template <class Recording>
+KneeWindows findKneeWindows(const Recording& r, const KneeMethodsParams& p = {}) {
   p.validate();
   r.validate();
   KneeWindows w;
@@ -161,8 +162,10 @@ inline void checkWindowsFit(const KneeWindows& w, Eigen::Index n) {
 }
 
 
-/// The three methods on one recording; `windows` overrides the automatic search.
-inline KneeMethodAngles kneeMethodAngles(const TwoImuRecording& r, const KneeMethodsParams& p = {},
+/// The three methods on one recording (a TwoImuRecording; a template so that it is
+/// compiled only where it is used); `windows` overrides the automatic search.
+template <class Recording>
+KneeMethodAngles kneeMethodAngles(const Recording& r, const KneeMethodsParams& p = {},
                                          const std::optional<KneeWindows>& windows = std::nullopt) {
   p.validate();
   r.validate();

@@ -86,7 +86,10 @@ inline Series<double> withNanAs(const Series<double>& x, double value) {
 
 /// The reference knee angle [deg] per optical frame from a (gap-filled) table and
 /// the two misalignments (R_miss, R_rb = R_imu·R_miss); NaN where a body is occluded.
-inline Series<double> referenceKneeDeg(const io::ReferenceTable& ref, const Mat3<double>& thighMiss,
+/// (The functions of this header are templates on their table types, io::ReferenceTable
+/// and KneeMethodAngles in practice, so that they are compiled only where they are used.)
+template <class Table>
+Series<double> referenceKneeDeg(const Table& ref, const Mat3<double>& thighMiss,
                                        const Mat3<double>& shankMiss,
                                        Compensation how = Compensation::RightMultiply) {
   const auto thigh = compensateOpticalSeries(ref.thigh, thighMiss, how);
@@ -100,7 +103,8 @@ inline Series<double> referenceKneeDeg(const io::ReferenceTable& ref, const Mat3
 }
 
 /// The IMU methods against a reference on its own clock (docs/pipeline.md §6–7).
-inline ReferenceComparison compareWithReference(const KneeMethodAngles& imu, const io::ReferenceTable& ref,
+template <class Table>
+ReferenceComparison compareWithReference(const KneeMethodAngles& imu, const Table& ref,
                                                 const Mat3<double>& thighMiss, const Mat3<double>& shankMiss,
                                                 const ReferenceComparisonParams& p = {}) {
   p.validate();
@@ -162,7 +166,8 @@ inline ReferenceComparison compareWithReference(const KneeMethodAngles& imu, con
 
 /// Without a reference (a cyclist at home): cycles, cadence and knee extremes from
 /// the robust IMU angle [deg] after the start.
-inline CycleSegmenter<double> cyclistCycles(const KneeMethodAngles& imu, const ReferenceComparisonParams& p = {}) {
+template <class Angles>
+CycleSegmenter<double> cyclistCycles(const Angles& imu, const ReferenceComparisonParams& p = {}) {
   CycleSegmenter<double> seg(p.cycles);
   const Eigen::Index first = imu.windows.ns.end();
   seg.segment(imu.robustDeg.tail(imu.robustDeg.size() - first));
