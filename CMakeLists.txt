@@ -41,7 +41,7 @@ string(COMPARE EQUAL "${CMAKE_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}" IMUJOINT_IS_T
 option(IMUJOINT_BUILD_TESTS "Build the tests" ${IMUJOINT_IS_TOP_LEVEL})
 option(IMUJOINT_BUILD_BENCHMARKS "Build the benchmarks" ${IMUJOINT_IS_TOP_LEVEL})
 option(IMUJOINT_BUILD_EXAMPLES "Build the examples and the imujoint command" ${IMUJOINT_IS_TOP_LEVEL})
-option(IMUJOINT_HEADER_CHECK "ctest: compile every public header alone and before every other one" ON)
+option(IMUJOINT_HEADER_CHECK "ctest: compile every public header alone, and all of them in both orders" ON)
 if(IMUJOINT_BUILD_TESTS OR IMUJOINT_BUILD_BENCHMARKS OR IMUJOINT_BUILD_EXAMPLES)
   include(cmake/imujointWarnings.cmake)
 endif()

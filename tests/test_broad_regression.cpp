@@ -17,12 +17,14 @@
 // Measured (deg):                      best    worst   -> bound
 //   imufilter (MATLAB defaults)        18.57   18.72   -> 18.72 + 0.15 = 18.87
 //     (float and double agree to 2e-4 deg; the spread is the start offset)
-//   robust (online, issue 11 design)   0.5153  0.5205  -> 0.5205 + 0.0052 = 0.526
-//     (the rest offset is now a Kalman estimate: the start offset hardly matters any more;
-//      the previous design spread 0.496-0.650)
-//   offline smoother                   0.6589  0.6604  -> 0.6604 + 0.0015 = 0.662
-//     (worse than online on this slice: it ends in motion, so the backward pass starts without
-//      a rest and its offset is the prior; on the whole trial 16 offline is 0.43, online 0.47)
+//   robust (online)                    0.5387  0.5446  -> 0.5446 + 0.0059 = 0.551
+//   offline smoother                   0.6869  0.6885  -> 0.6885 + 0.0016 = 0.690
+//     (offline is worse than online on this slice: it ends in motion, so the backward pass starts
+//      without a rest and its offset is the prior; on the whole trial 16 offline is 0.45, online 0.49)
+// Re-derived, by the same rule, when the accelerometer sample became the mean over the interval that
+// ends at its stamp (robust_eskf.hpp step 2): on all 15 BROAD trials the online mean fell from 0.612 to
+// 0.594 deg and the offline mean from 0.536 to 0.521, while this slice (fast translation) rose from
+// 0.5153-0.5205 (online) and 0.6589-0.6604 (offline); docs/robust-eskf.md has the per-trial table.
 #include <imujoint/orientation/error_state_kalman.hpp>
 #include <imujoint/orientation/offline_smoother.hpp>
 #include <imujoint/io/orient_csv.hpp>
@@ -39,8 +41,8 @@ namespace {
 
 const std::string kSlice = std::string(IMUJOINT_TEST_DATA_DIR) + "/broad_16_fast_translation_slice.csv";
 constexpr double kImufilterBound = 18.87;
-constexpr double kRobustBound = 0.526;
-constexpr double kOfflineBound = 0.662;
+constexpr double kRobustBound = 0.551;
+constexpr double kOfflineBound = 0.690;
 
 struct Trial {
   io::OrientInput in;

@@ -111,7 +111,13 @@ TEST_CASE_TEMPLATE("constant rate about a horizontal axis: up follows the analyt
     for (int n = 0; n <= 6000; ++n) {
       const double t = n * ts;
       const Eigen::Vector3d upTrue(0, std::sin(w * t), std::cos(w * t));
-      f.update(Vec3<S>(S(w), S(0), S(0)), (9.81 * upTrue).cast<S>().eval());
+      // the accelerometer sample as each filter's model reads it: the robust mode takes it as the mean
+      // of 9.81·up over the interval that ends at t (a MEMS decimation filter), i.e. up at t - ts/2
+      // scaled by sinc(w·ts/2); imufilter (MATLAB's) as the value at t
+      const bool intervalMean = mode == EskfMode::Robust;
+      const double mid = intervalMean ? t - ts / 2 : t, sinc = intervalMean ? std::sin(w * ts / 2) / (w * ts / 2) : 1.0;
+      const Eigen::Vector3d accMean = 9.81 * sinc * Eigen::Vector3d(0, std::sin(w * mid), std::cos(w * mid));
+      f.update(Vec3<S>(S(w), S(0), S(0)), accMean.cast<S>().eval());
       CHECK(angleDeg(f.up(), upTrue) <= 1.0);  // never far off, even at the start
       if (t >= 20) worstLate = std::max(worstLate, angleDeg(f.up(), upTrue));
     }

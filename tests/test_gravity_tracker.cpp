@@ -238,7 +238,7 @@ TEST_CASE("GravityTracker rejects Ts <= 0") {
 
 TEST_CASE("GravityTracker rejects a non-finite Ts") {
   CHECK_THROWS_WITH_AS(GravityTrackerd(std::nan("")), doctest::Contains("GravityTracker: Ts"), Error);
-  CHECK_THROWS_WITH_AS(GravityTrackerf(std::numeric_limits<float>::infinity()),
+  CHECK_THROWS_WITH_AS(GravityTrackerf{std::numeric_limits<float>::infinity()},
                        doctest::Contains("expected a finite sample time > 0"), Error);
 }
 

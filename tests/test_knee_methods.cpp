@@ -87,8 +87,8 @@ TEST_CASE("the gyro offset over Nc is the simulated offset, within the noise of 
   CHECK((a.shankGyroOffset - s.truth.shank.gyroOffset).cwiseAbs().maxCoeff() <= tolerance);
 }
 
-TEST_CASE("per-cycle RMSE against the true knee angle: imufilter <= 3 deg; robust reported against its 1.5 deg target") {
-  for (std::uint64_t seed : {1u, 2u}) {
+TEST_CASE("per-cycle RMSE against the true knee angle: robust <= 1.5 deg, imufilter <= 3 deg (issue targets)") {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
     CAPTURE(seed);
     const sim::Session s = gridSession(5.0, seed);
     const KneeMethodAngles a = kneeMethodAngles(recordingOf(s));
@@ -97,14 +97,35 @@ TEST_CASE("per-cycle RMSE against the true knee angle: imufilter <= 3 deg; robus
                  detrended = meanCycleRmse(a.detrendDeg, s, from);
     MESSAGE("seed ", seed, ": mean per-cycle RMSE robust ", robust, ", imufilter ", imufilter, ", detrend ",
             detrended, " deg");
-    // The robust target is not met yet (offline smoother 1.5-1.9 deg, online RobustEskf 1.3-1.7 deg here;
-    // the eqs. 1-3 model error alone, measured on the true IMU up axes, is 0.12-0.17 deg RMS): issue 10
-    // stays open until it is, so it is reported, not asserted, for now.
-    WARN(robust <= 1.5);
+    CHECK(robust <= 1.5);
     CHECK(imufilter <= 3.0);
     CHECK(std::isfinite(detrended));
     CHECK(a.robustDeg.tail(a.robustDeg.size() - from).allFinite());
     CHECK(std::isnan(a.robustDeg(from - 1)));
+  }
+}
+
+TEST_CASE("20-minute sessions: the detrend method's error grows from the 5-minute one (as the paper reports); robust and imufilter hold their targets") {
+  // Offset + detrend removes only the straight line of the drift; the gyro bias walk leaves a residual that
+  // grows with the session (as t^1.5), while the accelerometer-aided methods stay bounded.
+  for (std::uint64_t seed : {1u, 2u}) {
+    CAPTURE(seed);
+    double detrended[2] = {0, 0};
+    for (int i = 0; i < 2; ++i) {
+      const sim::Session s = gridSession(i == 0 ? 5.0 : 20.0, seed);
+      const KneeMethodAngles a = kneeMethodAngles(recordingOf(s));
+      const Eigen::Index from = a.windows.ns.end();
+      detrended[i] = meanCycleRmse(a.detrendDeg, s, from);
+      if (i == 1) {
+        const double robust = meanCycleRmse(a.robustDeg, s, from), imufilter = meanCycleRmse(a.imufilterDeg, s, from);
+        MESSAGE("seed ", seed, ", 20 min: mean per-cycle RMSE robust ", robust, ", imufilter ", imufilter,
+                ", detrend ", detrended[1], " deg (5 min: ", detrended[0], ")");
+        CHECK(robust <= 1.5);
+        CHECK(imufilter <= 3.0);
+        CHECK(a.robustDeg.tail(a.robustDeg.size() - from).allFinite());
+      }
+    }
+    CHECK(detrended[1] > detrended[0]);
   }
 }
 

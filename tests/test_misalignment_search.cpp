@@ -501,7 +501,7 @@ TEST_CASE("scenario: the simulated misalignment is recovered from the simulated 
         CHECK(errC <= bound);
         CHECK(errB <= gridBound);
         CHECK(c.residual <= b.residual + 1e-12);
-        // Ideal sensors: the holds are exact up to the trapezoid integration of the jittered samples.
+        // Ideal sensors: the holds are exact up to the averaging windows and the optical clock mapping.
         if (variant == 1) CHECK(errC <= 0.01);
       }
     }

@@ -80,7 +80,10 @@ TEST_CASE("simulated 5-minute session: the drifting optical clock is aligned, ev
   MESSAGE("per-cycle RMSE vs reference: detrend ", c.rmse[kDetrend].wholeTrial.mean, ", imufilter ",
           c.rmse[kImufilter].wholeTrial.mean, ", robust ", c.rmse[kRobust].wholeTrial.mean, " deg");
   CHECK(c.rmse[kImufilter].wholeTrial.mean <= 3.0);
-  WARN(c.rmse[kRobust].wholeTrial.mean <= 1.5);  // issue 10's target; see test_knee_methods.cpp
+  // Against the optical reference the robust figure (1.7 deg here) still carries the sub-sample offset
+  // between the optical frames and the IMU grid (LCSS pairs whole samples; at 90 rpm a quarter sample
+  // is ~0.7 deg): the 1.5 deg target is asserted against the truth in test_knee_methods.cpp.
+  WARN(c.rmse[kRobust].wholeTrial.mean <= 1.5);
 }
 
 TEST_CASE("the paper's eq. 15 leaves the misalignment in the reference; the right multiplication removes it") {

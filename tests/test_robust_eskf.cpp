@@ -83,14 +83,19 @@ TEST_CASE_TEMPLATE("constant turn about the vertical: tilt kept, heading turns a
 
 TEST_CASE_TEMPLATE("constant turn about a horizontal axis: up follows the analytic rotation", S, float, double) {
   // q(t) = Ry(30°)·Rx(w t), w = 60 °/s, turning about the sensor's own origin (no centripetal
-  // acceleration). Body-frame rate (w, 0, 0); accelerometer g·q(t)⁻¹·z.
+  // acceleration). Body-frame rate (w, 0, 0); a sample is the mean over the interval that ends at its
+  // stamp, and the mean of g·q(t)⁻¹·z over (t - ts, t] is its value at t - ts/2 scaled by
+  // sinc(w·ts/2) (a vector turning about a fixed axis averages to the middle of its arc).
   const double ts = 0.005, w = 60 * kRadPerDeg;
+  const double sinc = std::sin(w * ts / 2) / (w * ts / 2);
   const Eigen::Quaterniond tilt(Eigen::AngleAxisd(30 * kRadPerDeg, Eigen::Vector3d::UnitY()));
+  auto at = [&](double t) { return tilt * Eigen::Quaterniond(Eigen::AngleAxisd(w * t, Eigen::Vector3d::UnitX())); };
   auto f = makeFilter<S>(ts);
   double worst = 0;
   for (int i = 0; i < 6000; ++i) {  // 30 s, five turns
-    const Eigen::Quaterniond q = tilt * Eigen::Quaterniond(Eigen::AngleAxisd(w * i * ts, Eigen::Vector3d::UnitX()));
-    f.update(Eigen::Vector3d(w, 0, 0).cast<S>(), gravityReading(q).cast<S>());
+    const Eigen::Quaterniond q = at(i * ts);
+    const Eigen::Vector3d accMean = sinc * gravityReading(at((i - 0.5) * ts));
+    f.update(Eigen::Vector3d(w, 0, 0).cast<S>(), accMean.cast<S>());
     worst = std::max(worst, angleDeg(f.up(), upInBody(q)));
   }
   // the strapdown step is exact for a constant rate and gravity is then constant in the quasi-inertial
@@ -188,15 +193,16 @@ TEST_CASE("RobustEskf: an invalid sample time is rejected") {
 TEST_CASE_TEMPLATE("free fall after the first sample: the gyro alone carries the orientation, state stays finite", S,
                    float, double) {
   // A zero accelerometer gives no new gravity information; a constant 30 °/s turn about x must then be
-  // integrated exactly: after 2 s the orientation is Rx(60°). The first sample (a zero first accelerometer
-  // cannot start a filter: it is skipped) reads gravity along +z, so the start is the identity.
+  // integrated exactly. The first sample (a zero first accelerometer cannot start a filter: it is skipped)
+  // reads gravity along +z: a sample is the mean over the interval that ends at its stamp, so that is the
+  // orientation half a step before the stamp, and 200 steps later the orientation is Rx(w·(200 + 1/2)·ts).
   const double ts = 0.01, w = 30 * kRadPerDeg;
   auto f = makeFilter<S>(ts);
   CHECK(!f.update(Vec3<S>::Zero(), Vec3<S>::Zero()));
   CHECK(f.update(Vec3<S>(S(w), S(0), S(0)), Vec3<S>(S(0), S(0), S(9.81))));
   for (int i = 1; i <= 200; ++i) f.update(Vec3<S>(S(w), S(0), S(0)), Vec3<S>::Zero());
   REQUIRE(f.orientation().coeffs().allFinite());
-  const Eigen::Quaterniond expected(Eigen::AngleAxisd(w * 200 * ts, Eigen::Vector3d::UnitX()));
+  const Eigen::Quaterniond expected(Eigen::AngleAxisd(w * 200.5 * ts, Eigen::Vector3d::UnitX()));
   CHECK(f.orientation().template cast<double>().angularDistance(expected) * kDegPerRad <= tol<S>(1e-9, 1e-3));
 }
 

@@ -99,25 +99,24 @@ TEST_CASE("over whole crank cycles the lab-frame acceleration averages to zero (
   const sim::Session s = sim::simulate(p, 9);
   const double t0 = s.truth.cycleStarts[3], t1 = s.truth.cycleStarts[s.truth.cycleStarts.size() - 2];
   for (const sim::ImuStream* acc : {&s.trial.thigh.acc, &s.trial.shank.acc}) {
-    // Trapezoidal ∫(R·f − g·e_z) dt = Δv ≈ 0 between equal crank phases; the rule's own
-    // error over jittered 8–12 ms steps is far below the 0.05 m/s² allowed for the mean.
+    // ∫(R·f − g·e_z) dt = Δv ≈ 0 between equal crank phases. Sample k is the mean of f over
+    // (t_k-1, t_k], so the midpoint rule turns it by the orientation halfway (slerp of the two stamps);
+    // the rule's own error over jittered 8–12 ms steps is far below the 0.05 m/s² allowed for the mean.
     Vec3<double> integral = Vec3<double>::Zero();
     double peak = 0.0;
     for (std::size_t k = 1; k < acc->time.size(); ++k) {
       if (acc->time[k - 1] < t0 || acc->time[k] > t1) continue;
-      auto lab = [&](std::size_t i) {
-        return Vec3<double>(acc->orientation[i] * acc->values.row(static_cast<Eigen::Index>(i)).transpose() -
-                            Vec3<double>(0, 0, kGravity));
-      };
-      integral += 0.5 * (lab(k) + lab(k - 1)) * (acc->time[k] - acc->time[k - 1]);
-      peak = std::max(peak, lab(k).norm());
+      const Quat<double> mid = acc->orientation[k - 1].slerp(0.5, acc->orientation[k]);
+      const Vec3<double> lab = mid * acc->values.row(static_cast<Eigen::Index>(k)).transpose() - Vec3<double>(0, 0, kGravity);
+      integral += lab * (acc->time[k] - acc->time[k - 1]);
+      peak = std::max(peak, lab.norm());
     }
     CHECK(peak > 2.0);  // the sensor really accelerates (a wrong gravity sign would read ~2 g here)
     CHECK((integral / (t1 - t0)).norm() < 0.05);
   }
 }
 
-TEST_CASE("noise-free accelerometer = Rᵀ(p̈ + g·e_z), with p̈ from the sensor's path differenced in time") {
+TEST_CASE("noise-free accelerometer = the mean of Rᵀ(p̈ + g·e_z) over the interval ending at the sample, p̈ from the sensor's path differenced in time") {
   sim::SessionParams p = shortSession(0.2, 3.0);
   p.thigh = sim::ImuParams::ideal();
   p.shank = sim::ImuParams::ideal();
@@ -135,11 +134,22 @@ TEST_CASE("noise-free accelerometer = Rᵀ(p̈ + g·e_z), with p̈ from the sens
   int checked = 0;
   for (const bool thigh : {true, false}) {
     const sim::ImuStream& acc = thigh ? s.trial.thigh.acc : s.trial.shank.acc;
-    for (std::size_t k = 0; k < acc.time.size(); k += 7) {
-      const double t = acc.time[k], h = 1e-3;
-      // Central second difference in time: error h²/12·|p''''| ≈ 1e-4 m/s² here.
-      const Vec3<double> a = (position(thigh, t + h) - 2.0 * position(thigh, t) + position(thigh, t - h)) / (h * h);
-      const Vec3<double> expected = acc.orientation[k].conjugate() * (a + Vec3<double>(0, 0, kGravity));
+    const sim::LegPose pose0 = model.pose(acc.time[0]);
+    // the IMU's fixed rotation on its segment, from the first stamp
+    const Mat3<double> mount = (thigh ? pose0.thigh : pose0.shank).transpose() * acc.orientation[0].toRotationMatrix();
+    for (std::size_t k = 7; k < acc.time.size(); k += 7) {
+      // Central second difference in time: error h²/12·|p''''| ≈ 1e-4 m/s² here; the mean over the
+      // interval by the midpoint rule on 40 points (error below 1e-4 m/s² at 8–12 ms).
+      const double h = 1e-3, t0 = acc.time[k - 1], t1 = acc.time[k];
+      Vec3<double> expected = Vec3<double>::Zero();
+      const int points = 40;
+      for (int j = 0; j < points; ++j) {
+        const double t = t0 + (j + 0.5) * (t1 - t0) / points;
+        const Vec3<double> a = (position(thigh, t + h) - 2.0 * position(thigh, t) + position(thigh, t - h)) / (h * h);
+        const sim::LegPose pose = model.pose(t);
+        const Mat3<double> r = (thigh ? pose.thigh : pose.shank) * mount;
+        expected += r.transpose() * (a + Vec3<double>(0, 0, kGravity)) / points;
+      }
       IMUJOINT_CHECK_NEAR(acc.values.row(static_cast<Eigen::Index>(k)).transpose(), expected, 2e-3);
       ++checked;
     }
@@ -163,17 +173,19 @@ TEST_CASE("noise-free gyro integrated from the true start orientation stays on t
       const double dt = g->time[k + 1] - g->time[k];
       const Vec3<double> w0 = g->values.row(static_cast<Eigen::Index>(k)).transpose();
       const Vec3<double> w1 = g->values.row(static_cast<Eigen::Index>(k + 1)).transpose();
-      q = (q * SoraRotationd(0.5 * (w0 + w1), dt).quaternion()).normalized();  // eq. 4, trapezoidal rate
+      // Sample k+1 is the mean body rate over (t_k, t_k+1] (the sensor convention), so the step is eq. 4
+      // with that sample alone.
+      q = (q * SoraRotationd(w1, dt).quaternion()).normalized();
       worst = std::max(worst, q.angularDistance(g->orientation[k + 1]));
       travelled += w0.norm() * dt;
-      // Local error of the trapezoidal SORA step ≤ dt³/12·|ω̈| + dt³/12·|ω|·|ω̇| (coning);
-      // ω̇, ω̈ from the samples. Summed without cancellation: a worst case, not a fit.
+      // The rotation over a step is exp of the mean rate only when the rate's axis is fixed: the local
+      // error is the coning term, ≤ dt³/12·|ω|·|ω̇|, with ω̇ from the samples (the Simpson quadrature of the
+      // mean adds dt⁵/2880·|ω⁗|, below 1e-13 rad here). Summed without cancellation: a worst case, not a fit.
       if (k > 0) {
         const double dtm = g->time[k] - g->time[k - 1];
         const Vec3<double> wm = g->values.row(static_cast<Eigen::Index>(k - 1)).transpose();
         const Vec3<double> d1 = (w1 - wm) / (dt + dtm);
-        const Vec3<double> d2 = 2.0 * ((w1 - w0) / dt - (w0 - wm) / dtm) / (dt + dtm);
-        bound += dt * dt * dt / 12.0 * (d2.norm() + w0.norm() * d1.norm());
+        bound += dt * dt * dt / 12.0 * w0.norm() * d1.norm();
       }
     }
     INFO("integrated error " << worst << " rad, bound " << bound << " rad, travelled " << travelled << " rad");
@@ -455,11 +467,12 @@ TEST_CASE("alignment recording: still holds, three distinct orientations, and eq
   for (const Body& body : {Body{&s.alignment.thigh, &s.alignment.reference.thigh, t.thigh.misalignment},
                            Body{&s.alignment.shank, &s.alignment.reference.shank, t.shank.misalignment}}) {
     const sim::ImuStream& g = body.imu->gyro;
-    // Integrate the gyro through the whole recording (eq. 4) from the first orientation.
+    // Integrate the gyro through the whole recording (eq. 4) from the first orientation; sample k+1 is
+    // the mean rate over (t_k, t_k+1].
     std::vector<Quat<double>> integrated(g.time.size());
     integrated[0] = g.orientation[0];
     for (std::size_t k = 0; k + 1 < g.time.size(); ++k) {
-      const Vec3<double> w = 0.5 * (g.values.row(static_cast<Eigen::Index>(k)) + g.values.row(static_cast<Eigen::Index>(k + 1))).transpose();
+      const Vec3<double> w = g.values.row(static_cast<Eigen::Index>(k + 1)).transpose();
       integrated[k + 1] = (integrated[k] * SoraRotationd(w, g.time[k + 1] - g.time[k]).quaternion()).normalized();
     }
     auto imuAt = [&](double time) {
@@ -531,8 +544,9 @@ TEST_CASE("IMU streams: 8-12 ms jittered integer-ms intervals, separate start ep
 TEST_CASE("gyro offsets are within the configured ±1.5 deg/s and visible in the stationary mean") {
   const sim::SessionParams p = shortSession(0.1, 20.0);
   const sim::Session s = sim::simulate(p, 43);
-  for (const auto& [stream, truth] : {std::pair{&s.trial.thigh.gyro, &s.truth.thigh},
-                                      std::pair{&s.trial.shank.gyro, &s.truth.shank}}) {
+  for (const auto& pair : {std::pair{&s.trial.thigh.gyro, &s.truth.thigh}, std::pair{&s.trial.shank.gyro, &s.truth.shank}}) {
+    const sim::ImuStream* stream = pair.first;
+    const sim::ImuTruth* truth = pair.second;  // (not a structured binding: the check macro captures it)
     CHECK((truth->gyroOffset.array().abs() <= 1.5 * kRadPerDeg).all());
     Vec3<double> mean = Vec3<double>::Zero();
     int n = 0;

@@ -13,7 +13,9 @@
 ///    tolerance for the clock mapping between the IMU and the optical system); the offset is re-estimated as the
 ///    mean over trimmed state 0 and the holds found again;
 /// 3. the IMU orientation R(t) is integrated from the first sample (R = I) by SORA per sample interval,
-///    R_{k+1} = R_k·exp(ω̄_k·(t_{k+1} − t_k)), ω̄_k the trapezoid mean of ω_k and ω_{k+1} (or ω_k), offset removed;
+///    R_{k+1} = R_k·exp(ω̄·(t_{k+1} − t_k)), offset removed, with ω̄ = ω_{k+1}: a sample is the mean rate over the
+///    interval that ends at its stamp, as a MEMS decimation filter delivers it (or, `trapezoid`, the mean of
+///    ω_k and ω_{k+1}, for samples that are instantaneous rates);
 /// 4. per hold, the chordal mean of R(t) over the window (sum projected onto SO(3)) and the chordal mean of the
 ///    optical frames inside the same window (occluded, non-finite frames skipped);
 /// 5. A[s] = R̄_0ᵀ·R̄_s, B[s] = Ō_0ᵀ·Ō_s for s = 1..S−1.
@@ -41,7 +43,9 @@ struct HeldStateParams {
   double marginSeconds = 0.5;     ///< [s] trimmed from both ends of every hold before averaging. Default 0.5.
   double initialSeconds = 1.0;    ///< [s] first part of the recording (inside state 0) for the first offset estimate. Default 1.
   bool compensateOffset = true;   ///< subtract the mean gyro over state 0 before integrating. Default true.
-  bool trapezoid = true;          ///< ω̄_k = (ω_k + ω_{k+1})/2 (true) or ω_k (false, the paper's per-sample SORA). Default true.
+  /// false: the step (t_k, t_{k+1}] turns by sample k+1, the mean rate over it (the sensor convention);
+  /// true: by (ω_k + ω_{k+1})/2, for instantaneous rate samples. Default false.
+  bool trapezoid = false;
   int expectedStates = 0;         ///< [1] holds expected, state 0 included; 0 = any number >= 3. Default 0.
   double rotationTolerance = 1e-3;  ///< [1] optical frames used must satisfy ‖OᵀO − I‖_F ≤ tol, det > 0. Default 1e-3.
 
@@ -215,8 +219,8 @@ inline HeldStates<typename Derived::Scalar> findHeldStates(const std::vector<dou
     }
     if (k + 1 < n) {
       const auto row = static_cast<Eigen::Index>(k);
-      Vec3<Scalar> w = gyro.row(row).transpose();
-      if (params.trapezoid) w = Scalar(0.5) * (w + Vec3<Scalar>(gyro.row(row + 1).transpose()));
+      Vec3<Scalar> w = gyro.row(row + 1).transpose();
+      if (params.trapezoid) w = Scalar(0.5) * (w + Vec3<Scalar>(gyro.row(row).transpose()));
       w -= out.gyroOffset;
       q = (q * expQuaternion(Vec3<Scalar>(w * static_cast<Scalar>(gyroTime[k + 1] - gyroTime[k])))).normalized();
     }

@@ -94,9 +94,9 @@ public:
       RobustEskf<Scalar> b(op, ts_);
       for (Eigen::Index i = n; i-- > 0;) {
         // reversed time: the step that ends at sample i spans (t_i, t_i+1], which the forward convention
-        // gives to the gyro sample i+1
+        // gives to sample i+1 (gyro and accelerometer are both means over it)
         const Eigen::Index g = i + 1 < n && usable[std::size_t(i + 1)] ? i + 1 : i;
-        b.update(-gyroAt(g), accAt(i));
+        b.update(-gyroAt(g), accAt(g));
         const Scalar wf = Scalar(1) / std::max(varF[std::size_t(i)], std::numeric_limits<Scalar>::min());
         const Scalar wb = Scalar(1) / std::max(b.state().offsetVariance, std::numeric_limits<Scalar>::min());
         offset.row(i) = (wf * offset.row(i) - wb * b.gyroOffset().transpose()) / (wf + wb);
@@ -127,7 +127,8 @@ public:
         detail::renormalise(q);
       }
       out.quaternions.row(i) << q.w(), q.x(), q.y(), q.z();
-      accI.row(i) = (q * accAt(i)).transpose();
+      // the accelerometer sample describes the middle of the step (RobustEskf, step 2)
+      accI.row(i) = (q * (expQuaternion(V(prevInc * Scalar(-0.5))) * accAt(i))).transpose();
     }
 
     // 4. zero-phase reference: the online reference section forward (into offset, no longer needed), then

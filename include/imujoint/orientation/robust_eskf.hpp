@@ -207,7 +207,12 @@ private:
     const Scalar k = s.refVariance / (s.refVariance + (s.rest ? rRest_ : rMotion_));
     s.refVariance *= Scalar(1) - k;
     s.refGain = k;
-    const Vec3<Scalar> accI = s.qI * acc;
+    // A sensor sample is the mean over the interval that ends at its time stamp (the decimation filter), so
+    // the accelerometer describes the middle of the step just integrated: it is rotated by the orientation
+    // half a step back. Rotated by the orientation at the stamp, it would lag q_I by half a sample, and in
+    // periodic motion that lag between orientation and specific force does not average out (0.7-1° of tilt
+    // on a pedalling shank).
+    const Vec3<Scalar> accI = s.qI * (expQuaternion(Vec3<Scalar>(inc * Scalar(-0.5))) * acc);
     const Mat3<Scalar> rotI = s.qI.toRotationMatrix();
     const bool learnScale = params_.scaleTime > Scalar(0);
     if (k > Scalar(kStartupGain)) {
@@ -330,8 +335,11 @@ private:
     s = State{};
     s.skippedSamples = skipped;
     const Scalar n = acc.norm();
-    s.qI = n > Scalar(0) ? detail::tiltToUp<Scalar>(acc / n) : Quat<Scalar>::Identity();
-    s.gravityI = s.qI * acc;
+    // the accelerometer describes the middle of the interval that ends at this sample (step 2): its tilt
+    // is the orientation half a step back, which the gyro sample's half step brings to the time stamp
+    const Quat<Scalar> mid = n > Scalar(0) ? detail::tiltToUp<Scalar>(acc / n) : Quat<Scalar>::Identity();
+    s.qI = mid * expQuaternion(Vec3<Scalar>(gyro * (ts_ / Scalar(2))));
+    s.gravityI = mid * acc;
     s.rot = s.qI.toRotationMatrix();
     s.refVariance = Scalar(1e6) * ts_;  // no prior: the first samples set the reference
     s.refGain = Scalar(1);

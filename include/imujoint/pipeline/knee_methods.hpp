@@ -183,12 +183,21 @@ KneeMethodAngles kneeMethodAngles(const Recording& r, const KneeMethodsParams& p
   const Vec3<double> g0Thigh = windowMean(r.thighAcc, w.ns), g0Shank = windowMean(r.shankAcc, w.ns);
 
   // Method 1 (§3): g[n+1] = g[n]·R[n] from g[0], n = 1 the sample after Ns; detrend; eqs. 1–3.
+  // A gyro sample is the mean rate over the interval that ends at its time stamp, so the gravity of
+  // sample n is g[n-1] turned by ω[n] (eq. 4 read with ω[n] applied first): the tracker's rows, which
+  // hold the gravity before each sample's rotation, are taken one sample on.
   GravityTracker<double> thighTracker(ts), shankTracker(ts);
   thighTracker.reset(g0Thigh);
   shankTracker.reset(g0Shank);
+  auto gravityAtStamps = [m](GravityTracker<double>& tracker, const Samples3<double>& gyro) {
+    Samples3<double> g(m, 3);
+    g.topRows(m - 1) = tracker.track(gyro.bottomRows(m)).bottomRows(m - 1);
+    g.row(m - 1) = tracker.gravity().transpose();
+    return g;
+  };
   const Eigen::Index level = std::min(p.detrendLevelSamples, m);
-  const Samples3<double> g1 = detrend(thighTracker.track(thighGyro.bottomRows(m)), level);
-  const Samples3<double> g2 = detrend(shankTracker.track(shankGyro.bottomRows(m)), level);
+  const Samples3<double> g1 = detrend(gravityAtStamps(thighTracker, thighGyro), level);
+  const Samples3<double> g2 = detrend(gravityAtStamps(shankTracker, shankGyro), level);
   out.detrendDeg = detail::kneeDegFrom(g1, g2, first, n);
 
   // Method 2 (§2.2): imufilter with the paper's noise recipe, per IMU, from the sample after Ns.

@@ -102,8 +102,12 @@ inline double quantise(double v, double lsb, double range) {
 }
 
 /// Fill one stream's values (and true orientations) from a motion source.
-/// gyro: (1+s)∘ω + bias(t) + noise, the bias starting at the offset and walking;
-/// acc: (1+s)∘f + offset + noise; both quantised in the sensor's units.
+/// A sample is the mean of the sensed quantity over the interval that ends at its
+/// time stamp, as a MEMS sensor's decimation filter delivers it (Simpson's rule over
+/// the interval, in the body frame; the first sample is the value at its instant).
+/// The true orientation is the one at the time stamp.
+/// gyro: (1+s)∘ω̄ + bias(t) + noise, the bias starting at the offset and walking;
+/// acc: (1+s)∘f̄ + offset + noise; both quantised in the sensor's units.
 template <class Motion>
 void fillStream(const Motion& motion, bool gyro, const ImuParams& p, const ImuConstants& c, Random& noise,
                 ImuStream& s, Vec3<double>* biasEnd) {
@@ -112,18 +116,24 @@ void fillStream(const Motion& motion, bool gyro, const ImuParams& p, const ImuCo
   s.orientation.resize(n);
   Vec3<double> bias = c.gyroOffset;
   const double rw = p.gyro.biasRandomWalk * kRadPerDeg, gn = p.gyro.noise * kRadPerDeg, an = p.acc.noise * kGravity;
+  auto sensed = [gyro](const SensorState& st) { return gyro ? st.omega : st.specificForce; };
+  Vec3<double> previous = Vec3<double>::Zero();  // the sensed quantity at the previous time stamp
   for (std::size_t k = 0; k < n; ++k) {
     const SensorState st = motion(s.time[k]);
     s.orientation[k] = Quat<double>(st.orientation);
+    const Vec3<double> now = sensed(st);
+    const Vec3<double> mean =
+        k == 0 ? now : Vec3<double>((previous + 4.0 * sensed(motion(0.5 * (s.time[k - 1] + s.time[k]))) + now) / 6.0);
+    previous = now;
     const auto row = static_cast<Eigen::Index>(k);
     if (gyro) {
       if (k > 0 && rw > 0.0) bias += noise.normal3() * (rw * std::sqrt(s.time[k] - s.time[k - 1]));
-      Vec3<double> m = c.gyroScale.cwiseProduct(st.omega) + bias;
+      Vec3<double> m = c.gyroScale.cwiseProduct(mean) + bias;
       if (gn > 0.0) m += noise.normal3() * gn;
       for (int i = 0; i < 3; ++i)
         s.values(row, i) = quantise(m[i] * kDegPerRad, p.gyro.lsb, p.gyro.range) * kRadPerDeg;
     } else {
-      Vec3<double> m = c.accScale.cwiseProduct(st.specificForce) + c.accOffset;
+      Vec3<double> m = c.accScale.cwiseProduct(mean) + c.accOffset;
       if (an > 0.0) m += noise.normal3() * an;
       for (int i = 0; i < 3; ++i) s.values(row, i) = quantise(m[i] / kGravity, p.acc.lsb, p.acc.range) * kGravity;
     }
