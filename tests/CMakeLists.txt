@@ -96,3 +96,8 @@ add_test(NAME package_consumer_add_subdirectory
     --build-options -DIMUJOINT_CONSUMER_MODE=subdirectory -DIMUJOINT_SOURCE_DIR=${PROJECT_SOURCE_DIR}
                     -DCMAKE_BUILD_TYPE=Release
     --test-command imujoint_consumer)
+
+# 4. `cmake --install` of a configured, never built tree: the headers and package files, no command.
+add_test(NAME package_install_without_build
+  COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DWORK=${CMAKE_BINARY_DIR}/install-without-build
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/install_without_build.cmake)

@@ -6,6 +6,7 @@
 #include <imujoint/pipeline.hpp>
 #include <imujoint/sim.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -65,6 +66,25 @@ TEST_CASE("simulated 5-minute session: the drifting optical clock is aligned, ev
   }
   MESSAGE("time shift ", c.timeShiftSamples, " samples, LCSS kept ", c.lcssKeptFraction, ", worst |dt| ", worst, " s");
   CHECK(worst < 6.0 / 100.0);
+  // The sub-sample clock map against the true one: IMU grid index i is true time tImu(i), which is
+  // optical time (tImu - opticalStart)·rate, i.e. a fractional frame on the reference's time column.
+  // The bound is what the 1.5 deg target needs: a tenth of a sample (1 ms) is 0.3 deg at the knee
+  // angle's steepest slope (about 300 deg/s at 90 rpm).
+  REQUIRE(std::isfinite(c.clockRate));
+  const auto& rt = l.reference.time;
+  double worstFrames = 0;
+  for (std::size_t r = 0; r < c.imuIndex.size(); r += 97) {
+    const double tImu = (l.grid.epochMs[static_cast<std::size_t>(c.imuIndex[r])] -
+                         double(l.session.trial.startEpochMs)) / 1000.0;
+    const double tOpt = (tImu - t.opticalStart) * rate;
+    const auto hi = static_cast<std::size_t>(std::upper_bound(rt.begin(), rt.end(), tOpt) - rt.begin());
+    if (hi == 0 || hi >= rt.size()) continue;
+    const double trueFrame = double(hi - 1) + (tOpt - rt[hi - 1]) / (rt[hi] - rt[hi - 1]);
+    const double fitted = c.clockOffsetFrames + c.clockRate * double(c.imuIndex[r]);
+    worstFrames = std::max(worstFrames, std::abs(fitted - trueFrame));
+  }
+  MESSAGE("clock map: rate ", c.clockRate, " (true ", rate, "), worst error ", worstFrames, " frames");
+  CHECK(worstFrames <= 0.1);
   CHECK(c.lcssKeptFraction > 0.5);
   // Every true cycle start inside the matched span is found (one cycle per revolution).
   const double tFirst = (l.grid.epochMs[static_cast<std::size_t>(c.imuIndex.front())] -
@@ -80,10 +100,14 @@ TEST_CASE("simulated 5-minute session: the drifting optical clock is aligned, ev
   MESSAGE("per-cycle RMSE vs reference: detrend ", c.rmse[kDetrend].wholeTrial.mean, ", imufilter ",
           c.rmse[kImufilter].wholeTrial.mean, ", robust ", c.rmse[kRobust].wholeTrial.mean, " deg");
   CHECK(c.rmse[kImufilter].wholeTrial.mean <= 3.0);
-  // Against the optical reference the robust figure (1.7 deg here) still carries the sub-sample offset
-  // between the optical frames and the IMU grid (LCSS pairs whole samples; at 90 rpm a quarter sample
-  // is ~0.7 deg): the 1.5 deg target is asserted against the truth in test_knee_methods.cpp.
-  WARN(c.rmse[kRobust].wholeTrial.mean <= 1.5);
+  CHECK(c.rmse[kRobust].wholeTrial.mean <= 1.5);
+  // Without the sub-sample step the reference is read at the LCSS frames: the robust figure then
+  // carries the sub-sample offset between the optical frames and the IMU grid (reported only).
+  ReferenceComparisonParams paper;
+  paper.subSampleAlignment = false;
+  const ReferenceComparison whole = compareWithReference(imu, l.reference, t.thigh.misalignment, t.shank.misalignment, paper);
+  CHECK(std::isnan(whole.clockRate));
+  MESSAGE("whole-sample LCSS pairs: robust ", whole.rmse[kRobust].wholeTrial.mean, " deg");
 }
 
 TEST_CASE("the paper's eq. 15 leaves the misalignment in the reference; the right multiplication removes it") {

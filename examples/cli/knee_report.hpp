@@ -166,10 +166,18 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
   const bool withRef = r.reference.has_value();
   const Eigen::Index first = r.angles.windows.ns.end();
   // angles.csv
-  std::string angles = "n,epoch_ms,time_s,knee_detrend_deg,knee_imufilter_deg,knee_robust_deg,knee_reference_deg,crank_deg\n";
+  std::string angles =
+      "n,epoch_ms,time_s,knee_detrend_deg,knee_imufilter_deg,knee_robust_deg,knee_reference_deg,crank_deg,cycle\n";
   std::vector<Eigen::Index> rows;
   if (withRef) rows = r.reference->imuIndex;
   else for (Eigen::Index i = first; i < r.angles.robustDeg.size(); ++i) rows.push_back(i);
+  // the cycle of each row (cycles are indexed by row): [begin, end), -1 outside every cycle
+  std::vector<std::int64_t> cycleOf(rows.size(), -1);
+  for (std::size_t c = 0; c < r.cycles.cycles().size(); ++c) {
+    const auto& cy = r.cycles.cycles()[c];
+    for (Eigen::Index k = std::max<Eigen::Index>(0, cy.begin); k < cy.end && k < static_cast<Eigen::Index>(rows.size()); ++k)
+      cycleOf[static_cast<std::size_t>(k)] = static_cast<std::int64_t>(c);
+  }
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const Eigen::Index i = rows[k];
     io::csvtext::appendInt(angles, static_cast<std::int64_t>(k));
@@ -183,6 +191,8 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
       angles += ',';
       detail::appendNumber(angles, v);
     }
+    angles += ',';
+    io::csvtext::appendInt(angles, cycleOf[k]);
     angles += '\n';
   }
   // cycles.csv: one row per cycle; extremes of the cycle's reference (or robust) angle
@@ -223,22 +233,41 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
       s[names[m]] = {{"rmse_deg", detail::stats(r.reference->rmse[static_cast<std::size_t>(m)].wholeTrial)},
                      {"rmse_last10_deg", detail::stats(r.reference->rmse[static_cast<std::size_t>(m)].lastCycles)}};
     s["time_shift_samples"] = r.reference->timeShiftSamples;
+    const double rate = r.reference->clockRate, offset = r.reference->clockOffsetFrames;
+    s["clock_rate"] = std::isfinite(rate) ? nlohmann::json(rate) : nlohmann::json(nullptr);
+    s["clock_offset_frames"] = std::isfinite(offset) ? nlohmann::json(offset) : nlohmann::json(nullptr);
     s["lcss_kept_fraction"] = r.reference->lcssKeptFraction;
     s["misalignment_source"] = r.misalignment.source;
   }
   s["notes"] = r.notes;
   // Plots: the data above and a gnuplot script; drawn when gnuplot is installed.
+  std::string meanLines;
+  if (withRef) {
+    const char* names[3] = {"detrend", "imufilter", "robust"};
+    for (int m = 0; m < 3; ++m) {
+      const double mean = r.reference->rmse[static_cast<std::size_t>(m)].wholeTrial.mean;
+      if (!std::isfinite(mean)) continue;
+      meanLines += ", ";
+      detail::appendNumber(meanLines, mean);
+      meanLines += " with lines dt 2 lc " + std::to_string(m + 1) + " title '" + names[m] + " mean'";
+    }
+  }
   const std::string script = std::string("# gnuplot knee.gp (in this directory)\n") +
       "set datafile separator ','\nset key outside\n"
       "set terminal pngcairo size 1000,600\nset output 'knee_vs_crank.png'\n"
       "set xlabel 'crank angle (deg)'\nset ylabel 'knee angle (deg)'\n"
-      "plot 'angles.csv' every ::1 using 8:" + std::string(withRef ? "7" : "6") + " with dots title '" +
-      (withRef ? "reference" : "robust") + "'\n"
+      // Figure 8: coloured by cycle (the palette runs from the first cycle to the last)
+      "set cblabel 'cycle'\nset cbrange [0:*]\nset palette rgbformulae 33,13,10\n"
+      "plot 'angles.csv' every ::1 using 8:($9 >= 0 ? $" + std::string(withRef ? "7" : "6") +
+      " : NaN):9 with dots lc palette title '" + (withRef ? "reference" : "robust") + "'\n"
       "set terminal svg size 1000,600\nset output 'knee_vs_crank.svg'\nreplot\n"
+      "unset colorbox\n"
       "set terminal pngcairo size 1000,600\nset output 'rmse_per_cycle.png'\n"
       "set xlabel 'cycle'\nset ylabel 'RMSE (deg)'\n"
-      "plot 'cycles.csv' every ::1 using 1:7 with linespoints title 'detrend', '' every ::1 using 1:8 with linespoints "
-      "title 'imufilter', '' every ::1 using 1:9 with linespoints title 'robust'\n"
+      // Figures 6-7: the RMSE per cycle with the mean line of each method
+      "plot 'cycles.csv' every ::1 using 1:7 with linespoints lc 1 title 'detrend', '' every ::1 using 1:8 with "
+      "linespoints lc 2 title 'imufilter', '' every ::1 using 1:9 with linespoints lc 3 title 'robust'" +
+      meanLines + "\n"
       "set terminal svg size 1000,600\nset output 'rmse_per_cycle.svg'\nreplot\n";
   io::csvtext::writeFileAtomically(dir / "angles.csv", angles);
   io::csvtext::writeFileAtomically(dir / "cycles.csv", cycles);

@@ -39,6 +39,12 @@ struct ReferenceComparisonParams {
   double lcssEpsilonDeg = 6.0;
   Eigen::Index lcssDelta = 6;
   Eigen::Index lcssWindow = 5000;
+  /// After LCSS, fit the clock map j = offset + rate·i (IMU sample i, fractional reference frame j) to the
+  /// matched pairs and refine it by Gauss-Newton on the robust angle, then read the reference at the
+  /// fractional frame (linear interpolation). The optical frames fall at arbitrary instants between the
+  /// IMU samples: at 90 rpm a quarter of a sample is ~0.7° of knee angle, which whole-sample LCSS pairs
+  /// cannot remove. false: the paper's pairs as LCSS gives them. Default true.
+  bool subSampleAlignment = true;
   /// Cycle statistics, in degrees: prominences 8°/10°/9°, fs, last 3 cycles out, last 10 (paper §7).
   CycleSegmenter<double>::Params cycles = degreeCycles();
 
@@ -61,6 +67,10 @@ enum KneeMethod : int { kDetrend = 0, kImufilter = 1, kRobust = 2 };
 /// What the comparison found; every series is on the matched samples (one row per LCSS pair).
 struct ReferenceComparison {
   Eigen::Index timeShiftSamples = 0;  ///< reference frame j pairs with IMU sample first + k when j = k + shift
+  /// Sub-sample clock map (subSampleAlignment): the reference is read at frame clockOffset + clockRate·i for
+  /// IMU grid index i; NaN when not fitted.
+  double clockOffsetFrames = std::numeric_limits<double>::quiet_NaN();
+  double clockRate = std::numeric_limits<double>::quiet_NaN();
   double lcssKeptFraction = 0.0;      ///< matched pairs / samples the coarse shift left in common
   std::vector<Eigen::Index> imuIndex;        ///< IMU grid index of each matched row
   std::vector<Eigen::Index> referenceIndex;  ///< reference frame of each matched row
@@ -80,6 +90,63 @@ inline Series<double> withNanAs(const Series<double>& x, double value) {
   for (Eigen::Index i = 0; i < y.size(); ++i)
     if (!std::isfinite(y(i))) y(i) = value;
   return y;
+}
+
+/// y at the fractional index t by linear interpolation, and its slope per index; NaN outside or
+/// next to an occluded (NaN) frame.
+inline double interpolateAt(const Series<double>& y, double t, double* slope = nullptr) {
+  const double fl = std::floor(t);
+  const auto j = static_cast<Eigen::Index>(fl);
+  if (!(fl >= 0) || j + 1 >= y.size()) return std::numeric_limits<double>::quiet_NaN();
+  const double y0 = y(j), y1 = y(j + 1), w = t - fl;
+  if (slope != nullptr) *slope = y1 - y0;
+  return y0 + w * (y1 - y0);
+}
+
+/// The clock map j = a + b·(i − ic) through LCSS pairs (least squares), refined by Gauss-Newton on
+/// Σ (x_i − y(a + b·(i − ic)))² over the paired IMU samples. Returns false (and leaves a, b) when it does
+/// not settle within `maxShift` frames of the pairs' own line.
+inline bool fitClockMap(const Series<double>& x, const Series<double>& y, const std::vector<Eigen::Index>& ii,
+                        const std::vector<Eigen::Index>& jj, double maxShift, double& offset, double& rate) {
+  const auto n = static_cast<double>(ii.size());
+  if (ii.size() < 100) return false;
+  double ic = 0, jc = 0;
+  for (std::size_t r = 0; r < ii.size(); ++r) ic += double(ii[r]) / n, jc += double(jj[r]) / n;
+  double sxy = 0, sxx = 0;
+  for (std::size_t r = 0; r < ii.size(); ++r) {
+    sxy += (double(ii[r]) - ic) * (double(jj[r]) - jc);
+    sxx += (double(ii[r]) - ic) * (double(ii[r]) - ic);
+  }
+  if (!(sxx > 0)) return false;
+  const double b0 = sxy / sxx, a0 = jc;
+  double a = a0, b = b0;
+  for (int iter = 0; iter < 8; ++iter) {
+    // normal equations of the linearised residuals r = x − y(t), dr/da = −y'(t), dr/db = −y'(t)·(i − ic)
+    double h00 = 0, h01 = 0, h11 = 0, g0 = 0, g1 = 0;
+    for (std::size_t r = 0; r < ii.size(); ++r) {
+      const double u = double(ii[r]) - ic;
+      double slope = 0;
+      const double yt = interpolateAt(y, a + b * u, &slope);
+      const double xi = x(ii[r]);
+      if (!std::isfinite(yt) || !std::isfinite(slope) || !std::isfinite(xi)) continue;
+      const double res = xi - yt;
+      h00 += slope * slope;
+      h01 += slope * slope * u;
+      h11 += slope * slope * u * u;
+      g0 += slope * res;
+      g1 += slope * res * u;
+    }
+    const double det = h00 * h11 - h01 * h01;
+    if (!(det > 0)) return false;
+    const double da = (h11 * g0 - h01 * g1) / det, db = (h00 * g1 - h01 * g0) / det;
+    a += da;
+    b += db;
+    if (!std::isfinite(a) || !std::isfinite(b) || std::abs(a - a0) > maxShift) return false;
+    if (std::abs(da) < 1e-6 && std::abs(db) * std::sqrt(sxx / n) < 1e-6) break;
+  }
+  offset = a - b * ic;
+  rate = b;
+  return true;
 }
 
 }  // namespace detail
@@ -149,12 +216,23 @@ ReferenceComparison compareWithReference(const KneeMethodAngles& imu, const Tabl
   const Series<double> crank = crankAngle(ref.pedal);
   out.crankDeg.resize(rows);
   for (Eigen::Index r = 0; r < rows; ++r) {
-    const Eigen::Index i = first + k0 + match.pairs[static_cast<std::size_t>(r)].first;
-    const Eigen::Index j = k0 + lag + match.pairs[static_cast<std::size_t>(r)].second;
-    out.imuIndex.push_back(i);
-    out.referenceIndex.push_back(j);
+    out.imuIndex.push_back(first + k0 + match.pairs[static_cast<std::size_t>(r)].first);
+    out.referenceIndex.push_back(k0 + lag + match.pairs[static_cast<std::size_t>(r)].second);
+  }
+  bool subSample = false;
+  if (p.subSampleAlignment) {
+    subSample = detail::fitClockMap(imu.robustDeg, refDeg, out.imuIndex, out.referenceIndex,
+                                    double(p.lcssDelta), out.clockOffsetFrames, out.clockRate);
+    if (!subSample) out.clockOffsetFrames = out.clockRate = std::numeric_limits<double>::quiet_NaN();
+  }
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const Eigen::Index i = out.imuIndex[static_cast<std::size_t>(r)];
+    const Eigen::Index j = out.referenceIndex[static_cast<std::size_t>(r)];
     out.methodsDeg.row(r) << imu.detrendDeg(i), imu.imufilterDeg(i), imu.robustDeg(i);
-    out.referenceDeg(r) = refDeg(j);
+    // the reference at the fitted fractional frame; the LCSS frame where that reading is occluded
+    const double fine = subSample ? detail::interpolateAt(refDeg, out.clockOffsetFrames + out.clockRate * double(i))
+                                  : std::numeric_limits<double>::quiet_NaN();
+    out.referenceDeg(r) = std::isfinite(fine) ? fine : refDeg(j);
     out.crankDeg(r) = std::isfinite(crank(j)) ? figureCrankAngleDeg(crank(j)) : crank(j);
   }
   // Cycles and statistics (§7) on the reference.
