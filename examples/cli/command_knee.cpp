@@ -65,8 +65,7 @@ void runKneeSessions(const std::vector<std::pair<KneeInputs, std::filesystem::pa
   for (const std::string& e : errors)
     if (!e.empty()) throw std::runtime_error(e);
   for (std::size_t k = 0; k < jobs.size(); ++k) {
-    writeKneeOutputs(results[k], jobs[k].second);
-    drawPlots(jobs[k].second, quiet);
+    writeKneeOutputs(results[k], jobs[k].second, true, quiet);
     if (!quiet) {
       printSummary(results[k], jobs[k].second.string());
       for (const std::string& n : results[k].notes) std::cerr << "  note: " << n << '\n';

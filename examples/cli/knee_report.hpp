@@ -157,8 +157,22 @@ inline void appendNumber(std::string& out, double v) {
 
 }  // namespace detail
 
+/// Runs gnuplot on knee.gp in `dir` when it is installed; says how to draw the plots otherwise.
+inline void drawPlots(const std::filesystem::path& dir, bool quiet) {
+  const bool have = std::system("command -v gnuplot >/dev/null 2>&1") == 0;
+  if (have) {
+    const std::string cmd = "cd '" + dir.string() + "' && gnuplot knee.gp >/dev/null 2>&1";
+    if (std::system(cmd.c_str()) != 0 && !quiet) std::fprintf(stderr, "knee: gnuplot failed; the data and knee.gp are in %s\n", dir.string().c_str());
+  } else if (!quiet) {
+    std::fprintf(stderr, "knee: gnuplot is not installed; draw the plots with: cd %s && gnuplot knee.gp\n",
+                 dir.string().c_str());
+  }
+}
+
 /// The rows of angles.csv: index into the grid, and the reference and crank columns (NaN without a reference).
-inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& dir) {
+/// `draw`: run gnuplot on the plots (drawPlots) while the large files are written.
+inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& dir, bool draw = false,
+                             bool quiet = false) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -194,6 +208,22 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
     angles += ',';
     io::csvtext::appendInt(angles, cycleOf[k]);
     angles += '\n';
+  }
+  // knee_vs_crank.csv: the rows inside a cycle with a crank angle, the three columns Figure 8 needs
+  // (gnuplot reads it in a fraction of the time angles.csv takes)
+  std::string kneeVsCrank = std::string("crank_deg,") + (withRef ? "knee_reference_deg" : "knee_robust_deg") + ",cycle\n";
+  if (withRef) {
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const double crank = r.reference->crankDeg(static_cast<Eigen::Index>(k));
+      const double knee = r.reference->referenceDeg(static_cast<Eigen::Index>(k));
+      if (cycleOf[k] < 0 || !std::isfinite(crank) || !std::isfinite(knee)) continue;
+      detail::appendNumber(kneeVsCrank, crank);
+      kneeVsCrank += ',';
+      detail::appendNumber(kneeVsCrank, knee);
+      kneeVsCrank += ',';
+      io::csvtext::appendInt(kneeVsCrank, cycleOf[k]);
+      kneeVsCrank += '\n';
+    }
   }
   // cycles.csv: one row per cycle; extremes of the cycle's reference (or robust) angle
   Series<double> base(static_cast<Eigen::Index>(rows.size()));
@@ -258,8 +288,8 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
       "set xlabel 'crank angle (deg)'\nset ylabel 'knee angle (deg)'\n"
       // Figure 8: coloured by cycle (the palette runs from the first cycle to the last)
       "set cblabel 'cycle'\nset cbrange [0:*]\nset palette rgbformulae 33,13,10\n"
-      "plot 'angles.csv' every ::1 using 8:($9 >= 0 ? $" + std::string(withRef ? "7" : "6") +
-      " : NaN):9 with dots lc palette title '" + (withRef ? "reference" : "robust") + "'\n"
+      "plot 'knee_vs_crank.csv' every ::1 using 1:2:3 with dots lc palette title '" +
+      (withRef ? "reference" : "robust") + "'\n"
       "set terminal svg size 1000,600\nset output 'knee_vs_crank.svg'\nreplot\n"
       "unset colorbox\n"
       "set terminal pngcairo size 1000,600\nset output 'rmse_per_cycle.png'\n"
@@ -269,22 +299,20 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
       "linespoints lc 2 title 'imufilter', '' every ::1 using 1:9 with linespoints lc 3 title 'robust'" +
       meanLines + "\n"
       "set terminal svg size 1000,600\nset output 'rmse_per_cycle.svg'\nreplot\n";
-  io::csvtext::writeFileAtomically(dir / "angles.csv", angles);
+  // The plot inputs first; gnuplot then draws (on another core) while angles.csv and summary.json are written.
+  io::csvtext::writeFileAtomically(dir / "knee_vs_crank.csv", kneeVsCrank);
   io::csvtext::writeFileAtomically(dir / "cycles.csv", cycles);
-  io::csvtext::writeFileAtomically(dir / "summary.json", s.dump(2) + "\n");
   io::csvtext::writeFileAtomically(dir / "knee.gp", script);
-}
-
-/// Runs gnuplot on knee.gp in `dir` when it is installed; says how to draw the plots otherwise.
-inline void drawPlots(const std::filesystem::path& dir, bool quiet) {
-  const bool have = std::system("command -v gnuplot >/dev/null 2>&1") == 0;
-  if (have) {
-    const std::string cmd = "cd '" + dir.string() + "' && gnuplot knee.gp >/dev/null 2>&1";
-    if (std::system(cmd.c_str()) != 0 && !quiet) std::fprintf(stderr, "knee: gnuplot failed; the data and knee.gp are in %s\n", dir.string().c_str());
-  } else if (!quiet) {
-    std::fprintf(stderr, "knee: gnuplot is not installed; draw the plots with: cd %s && gnuplot knee.gp\n",
-                 dir.string().c_str());
+  std::future<void> plots;
+  if (draw) plots = std::async(std::launch::async, [dir, quiet] { drawPlots(dir, quiet); });
+  try {
+    io::csvtext::writeFileAtomically(dir / "angles.csv", angles);
+    io::csvtext::writeFileAtomically(dir / "summary.json", s.dump(2) + "\n");
+  } catch (...) {
+    if (plots.valid()) plots.wait();
+    throw;
   }
+  if (plots.valid()) plots.get();
 }
 
 }  // namespace imujoint::cli

@@ -197,10 +197,21 @@ inline std::string readFile(const std::filesystem::path& path) {
                  ": is a directory; expected a readable file");
   std::ifstream in(path, std::ios::binary);
   IMUJOINT_CHECK(in.good(), name, ": cannot open for reading; expected a readable file");
-  std::ostringstream s;
-  s << in.rdbuf();
+  // Straight into one string, sized from the file when it is a regular one (a stream through
+  // ostringstream copies every byte twice and regrows its buffer: a third of `knee` on 20 minutes).
+  std::string text;
+  const auto size = std::filesystem::is_regular_file(path, ec) ? std::filesystem::file_size(path, ec) : 0;
+  constexpr std::size_t kBlock = std::size_t(1) << 20;
+  if (!ec && size > 0) text.reserve(static_cast<std::size_t>(size) + kBlock);
+  std::size_t used = 0;
+  while (in) {
+    text.resize(used + kBlock);
+    in.read(&text[used], static_cast<std::streamsize>(kBlock));
+    used += static_cast<std::size_t>(in.gcount());
+  }
   IMUJOINT_CHECK(!in.bad(), name, ": read error");
-  return s.str();
+  text.resize(used);
+  return text;
 }
 
 /// Where a write to `path` lands: symbolic links are followed (a relative link
