@@ -176,8 +176,10 @@ TEST_CASE("alignment recording: the simulated misalignment is recovered from the
   sim::SessionParams p;
   p.protocol.pedallingMinutes = 0.2;
   p.optical.enabled = true;
-  // Default sensors: a gyro scale error s turns a held rotation of angle phi by up to s*phi, so the
-  // recovered rotation can be off by about the largest scale error times the largest turn.
+  // Default sensors: a gyro scale error s turns a held rotation of angle phi by up to s*phi, so without
+  // a scale estimate the recovered rotation can be off by about the largest scale error times the largest
+  // turn. The pipeline estimates the gains from the holds (and follows the offset from hold to hold), so
+  // this bound is an upper bound here; the figures are in docs/pipeline.md.
   const double bound = p.thigh.gyro.scaleErrorMax * p.protocol.alignmentTurnMaxDeg;
   for (std::uint64_t seed : {31u, 32u}) {
     const double e = misalignmentErrorDeg(p, seed);

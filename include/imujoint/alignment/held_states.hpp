@@ -43,6 +43,11 @@ struct HeldStateParams {
   double marginSeconds = 0.5;     ///< [s] trimmed from both ends of every hold before averaging. Default 0.5.
   double initialSeconds = 1.0;    ///< [s] first part of the recording (inside state 0) for the first offset estimate. Default 1.
   bool compensateOffset = true;   ///< subtract the mean gyro over state 0 before integrating. Default true.
+  /// With compensateOffset: the offset is measured again in every hold (the gyro reads only its offset
+  /// there) and interpolated linearly in time between the holds' windows, so the bias walk between holds
+  /// (0.001 °/s/√s turns ~0.03° over a 30 s recording) is followed. false: state 0's offset throughout.
+  /// Default true.
+  bool offsetPerHold = true;
   /// false: the step (t_k, t_{k+1}] turns by sample k+1, the mean rate over it (the sensor convention);
   /// true: by (ω_k + ω_{k+1})/2, for instantaneous rate samples. Default false.
   bool trapezoid = false;
@@ -83,6 +88,10 @@ struct HeldStates {
   GyroHolds<Scalar> holds;            ///< where the S holds were found (state 0 first)
   std::vector<std::size_t> opticalFrames;  ///< [1] optical frames averaged in each of the S holds
   Vec3<Scalar> gyroOffset = Vec3<Scalar>::Zero();  ///< [rad/s] subtracted before integrating (0 if not compensated)
+  /// offsetPerHold: the offset measured in each hold (mean gyro over its window) at the window's middle
+  /// time [s]; empty when gyroOffset is used throughout.
+  std::vector<double> offsetTimes;
+  std::vector<Vec3<Scalar>> offsets;
 };
 
 namespace detail {
@@ -185,6 +194,52 @@ inline GyroHolds<typename Derived::Scalar> findGyroHolds(const std::vector<doubl
   return holds;
 }
 
+namespace detail {
+
+/// The gyro integrated from the first sample (R = I) through every sample (step 3 of the header; rates
+/// multiplied per axis by `gain` after the offset is removed) and summed over each hold's window; `count`
+/// gets the samples per window. The caller projects the sums onto SO(3).
+template <class Derived, class Scalar = typename Derived::Scalar>
+std::vector<Mat3<Scalar>> heldImuMeans(const std::vector<double>& gyroTime, const Eigen::MatrixBase<Derived>& gyro,
+                                       const HeldStates<Scalar>& states, bool trapezoid, const Vec3<Scalar>& gain,
+                                       std::vector<std::size_t>& count) {
+  const GyroHolds<Scalar>& h = states.holds;
+  const std::vector<double>& knots = states.offsetTimes;
+  // the offset at time t: gyroOffset, or linear between the holds' measurements (constant outside them)
+  std::size_t knot = 0;
+  auto offsetAt = [&](double t) -> Vec3<Scalar> {
+    if (knots.empty()) return states.gyroOffset;
+    while (knot + 1 < knots.size() && t > knots[knot + 1]) ++knot;
+    if (t <= knots.front()) return states.offsets.front();
+    if (knot + 1 >= knots.size()) return states.offsets.back();
+    const double w = (t - knots[knot]) / (knots[knot + 1] - knots[knot]);
+    return states.offsets[knot] + Scalar(w) * (states.offsets[knot + 1] - states.offsets[knot]);
+  };
+  const std::size_t states_ = h.first.size();
+  std::vector<Mat3<Scalar>> sum(states_, Mat3<Scalar>::Zero());
+  count.assign(states_, 0);
+  Quat<Scalar> q = Quat<Scalar>::Identity();
+  const std::size_t n = gyroTime.size();
+  std::size_t hold = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    while (hold < states_ && gyroTime[k] > h.end[hold]) ++hold;
+    if (hold < states_ && gyroTime[k] >= h.start[hold]) {
+      sum[hold] += q.toRotationMatrix();
+      ++count[hold];
+    }
+    if (k + 1 < n) {
+      const auto row = static_cast<Eigen::Index>(k);
+      Vec3<Scalar> w = gyro.row(row + 1).transpose();
+      if (trapezoid) w = Scalar(0.5) * (w + Vec3<Scalar>(gyro.row(row).transpose()));
+      w = (w - offsetAt(0.5 * (gyroTime[k] + gyroTime[k + 1]))).cwiseProduct(gain);
+      q = (q * expQuaternion(Vec3<Scalar>(w * static_cast<Scalar>(gyroTime[k + 1] - gyroTime[k])))).normalized();
+    }
+  }
+  return sum;
+}
+
+}  // namespace detail
+
 /// A[s] and B[s] of one rigid body from an alignment recording: its IMU's gyro (N×3 rad/s on gyroTime, s)
 /// and its optical rotations (body → lab, NaN when occluded) on opticalTime (s, already on the IMU clock).
 /// Throws imujoint::Error, returning nothing, for bad input, when the holds are not found, or when a hold has
@@ -205,26 +260,24 @@ inline HeldStates<typename Derived::Scalar> findHeldStates(const std::vector<dou
   const std::size_t states = h.first.size();
   out.gyroOffset = params.compensateOffset ? h.offset : Vec3<Scalar>::Zero();
 
-  // IMU: integrate and average over each window (windows are sorted and disjoint).
-  std::vector<Mat3<Scalar>> imuMean(states, Mat3<Scalar>::Zero());
-  std::vector<std::size_t> imuCount(states, 0);
-  Quat<Scalar> q = Quat<Scalar>::Identity();
-  const std::size_t n = gyroTime.size();
-  std::size_t hold = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    while (hold < states && gyroTime[k] > h.end[hold]) ++hold;
-    if (hold < states && gyroTime[k] >= h.start[hold]) {
-      imuMean[hold] += q.toRotationMatrix();
-      ++imuCount[hold];
-    }
-    if (k + 1 < n) {
-      const auto row = static_cast<Eigen::Index>(k);
-      Vec3<Scalar> w = gyro.row(row + 1).transpose();
-      if (params.trapezoid) w = Scalar(0.5) * (w + Vec3<Scalar>(gyro.row(row).transpose()));
-      w -= out.gyroOffset;
-      q = (q * expQuaternion(Vec3<Scalar>(w * static_cast<Scalar>(gyroTime[k + 1] - gyroTime[k])))).normalized();
+  if (params.compensateOffset && params.offsetPerHold) {
+    for (std::size_t s = 0; s < states; ++s) {
+      Vec3<Scalar> sum = Vec3<Scalar>::Zero();
+      std::size_t count = 0;
+      for (std::size_t k = h.first[s]; k <= h.last[s]; ++k)
+        if (gyroTime[k] >= h.start[s] && gyroTime[k] <= h.end[s]) {
+          sum += gyro.row(static_cast<Eigen::Index>(k)).transpose();
+          ++count;
+        }
+      if (count == 0) continue;
+      out.offsetTimes.push_back(0.5 * (h.start[s] + h.end[s]));
+      out.offsets.push_back(sum / static_cast<Scalar>(count));
     }
   }
+  // IMU: integrate and average over each window (windows are sorted and disjoint).
+  std::vector<std::size_t> imuCount;
+  const std::vector<Mat3<Scalar>> imuMean =
+      detail::heldImuMeans(gyroTime, gyro, out, params.trapezoid, Vec3<Scalar>::Ones().eval(), imuCount);
   // Optical: average the usable frames inside each window.
   std::vector<Mat3<Scalar>> optMean(states, Mat3<Scalar>::Zero());
   out.opticalFrames.assign(states, 0);
