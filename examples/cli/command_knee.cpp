@@ -68,7 +68,13 @@ void runKneeSessions(const std::vector<std::pair<KneeInputs, std::filesystem::pa
     writeKneeOutputs(results[k], jobs[k].second, true, quiet);
     if (!quiet) {
       printSummary(results[k], jobs[k].second.string());
-      for (const std::string& n : results[k].notes) std::cerr << "  note: " << n << '\n';
+      // a long session has hundreds of short occlusions: the first few here, all of them in summary.json
+      constexpr std::size_t kShownNotes = 8;
+      const std::vector<std::string>& notes = results[k].notes;
+      for (std::size_t i = 0; i < notes.size() && i < kShownNotes; ++i) std::cerr << "  note: " << notes[i] << '\n';
+      if (notes.size() > kShownNotes)
+        std::cerr << "  note: ... and " << notes.size() - kShownNotes << " more in "
+                  << (jobs[k].second / "summary.json").string() << '\n';
     }
   }
 }
