@@ -2,7 +2,15 @@
 // sample pair), float and double. Fixture: 60 s of a simulated 100 Hz pedalling
 // session (both IMUs, every sensor error of the simulator's default model), fed
 // in a loop. Reported per sample pair (items = pairs).
+// streamingTwoHoursMemory: 2 hours of pairs (720,000) through one StreamingKneeAngle,
+// with the heap in use (glibc mallinfo2) and the resident set before and after:
+// the streaming memory must stay constant.
 #include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <malloc.h>
 
 #include <imujoint/pipeline/streaming_knee_angle.hpp>
 #include <imujoint/sim.hpp>
@@ -10,6 +18,16 @@
 namespace {
 
 using namespace imujoint;
+
+/// Resident set size in kB (Linux /proc/self/statm), 0 where unavailable.
+double residentKiB() {
+  long pages = 0, resident = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(f);
+  }
+  return double(resident) * 4.0;
+}
 
 template <class S>
 struct Pairs {
@@ -48,5 +66,29 @@ void streamingFloat(benchmark::State& s) { perPair<float>(s); }
 
 }  // namespace
 
+void streamingTwoHoursMemory(benchmark::State& state) {
+  static const Pairs<double> data;
+  const Eigen::Index n = data.thighGyro.rows();
+  constexpr long kPairs = 2L * 3600L * 100L;  // two hours at 100 Hz
+  for (auto _ : state) {
+    StreamingKneeAngle<double> knee(0.01);
+    const double rssBefore = residentKiB();
+    const double heapBefore = double(mallinfo2().uordblks);
+    double last = 0;
+    for (long k = 0; k < kPairs; ++k) {
+      const Eigen::Index i = static_cast<Eigen::Index>(k % n);
+      last = knee.update(data.thighGyro.row(i).transpose(), data.thighAcc.row(i).transpose(),
+                         data.shankGyro.row(i).transpose(), data.shankAcc.row(i).transpose());
+    }
+    benchmark::DoNotOptimize(last);
+    state.counters["heap_growth_bytes"] = double(mallinfo2().uordblks) - heapBefore;
+    state.counters["rss_growth_kB"] = residentKiB() - rssBefore;
+    state.counters["finite_at_end"] = std::isfinite(last) ? 1.0 : 0.0;
+    state.counters["object_bytes"] = double(sizeof(knee));
+  }
+  state.SetItemsProcessed(state.iterations() * kPairs);
+}
+
 BENCHMARK(streamingDouble);
 BENCHMARK(streamingFloat);
+BENCHMARK(streamingTwoHoursMemory)->Iterations(1)->Unit(benchmark::kMillisecond);

@@ -49,6 +49,16 @@ Eigen::Matrix<Scalar, 3, 1> randomUnitVector(std::mt19937& rng) {
   return (v / v.norm()).cast<Scalar>();
 }
 
+/// Three draws of `dist` in order x, y, z (the order of function arguments is unspecified: gcc and
+/// clang differ, and a test's input must not depend on the compiler).
+template <class Dist, class Rng>
+Eigen::Vector3d draw3(Dist& dist, Rng& rng) {
+  const double x = dist(rng);
+  const double y = dist(rng);
+  const double z = dist(rng);
+  return Eigen::Vector3d(x, y, z);
+}
+
 }  // namespace imujoint::test
 
 #define IMUJOINT_CHECK_NEAR(a, b, tolerance) \

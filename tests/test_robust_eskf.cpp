@@ -45,8 +45,8 @@ TEST_CASE_TEMPLATE("stationary, tilted, constant gyro offset: offset to 0.02 deg
   std::normal_distribution<double> gyroNoise(0.0, 0.1 * kRadPerDeg), accNoise(0.0, 0.02);
   auto f = makeFilter<S>(ts);
   for (int i = 0; i < 6000; ++i) {
-    const Eigen::Vector3d gyro = offset + Eigen::Vector3d(gyroNoise(rng), gyroNoise(rng), gyroNoise(rng));
-    const Eigen::Vector3d acc = gravityReading(q) + Eigen::Vector3d(accNoise(rng), accNoise(rng), accNoise(rng));
+    const Eigen::Vector3d gyro = offset + test::draw3(gyroNoise, rng);
+    const Eigen::Vector3d acc = gravityReading(q) + test::draw3(accNoise, rng);
     f.update(gyro.cast<S>(), acc.cast<S>());
   }
   CHECK(f.rest());
@@ -121,8 +121,8 @@ TEST_CASE_TEMPLATE("a 2 g jerk while stationary moves the tilt by less than 0.5 
     const double t = i * ts - 30.0;
     Eigen::Vector3d acc(0, 0, kG);
     if (t >= 0 && t < period) acc.x() += 2 * kG * std::sin(2 * kPi * t / period);
-    acc += Eigen::Vector3d(accNoise(rng), accNoise(rng), accNoise(rng));
-    const Eigen::Vector3d gyro = offset + Eigen::Vector3d(gyroNoise(rng), gyroNoise(rng), gyroNoise(rng));
+    acc += test::draw3(accNoise, rng);
+    const Eigen::Vector3d gyro = offset + test::draw3(gyroNoise, rng);
     f.update(gyro.cast<S>(), acc.cast<S>());
     if (t >= 0) worst = std::max(worst, angleDeg(f.up(), Eigen::Vector3d::UnitZ()));
   }
@@ -138,8 +138,8 @@ TEST_CASE_TEMPLATE("reset and state round trip", S, float, double) {
   std::mt19937 rng(5);
   std::normal_distribution<double> n(0.0, 1.0);
   auto sample = [&] {
-    return std::make_pair(Eigen::Vector3d(n(rng), n(rng), n(rng)).cast<S>().eval(),
-                          Eigen::Vector3d(n(rng), n(rng), kG + n(rng)).cast<S>().eval());
+    return std::make_pair(test::draw3(n, rng).cast<S>().eval(),
+                          (test::draw3(n, rng) + Eigen::Vector3d(0, 0, kG)).cast<S>().eval());
   };
   for (int i = 0; i < 300; ++i) {
     const auto [g, a] = sample();

@@ -141,7 +141,9 @@ public:
       const Scalar gn = g.norm();
       const Quat<Scalar> qE = gn > Scalar(0) ? detail::tiltToUp<Scalar>(g / gn) : Quat<Scalar>::Identity();
       const auto row = out.quaternions.row(i);
-      const Quat<Scalar> qi = qE * Quat<Scalar>(row(0), row(1), row(2), row(3));
+      // normalised: tiltToUp loses |q| = 1 by |u|²−1 over 4·(1+u_z)/2, which in float reaches 1e-4 when the
+      // reference points nearly straight down
+      const Quat<Scalar> qi = (qE * Quat<Scalar>(row(0), row(1), row(2), row(3))).normalized();
       out.quaternions.row(i) << qi.w(), qi.x(), qi.y(), qi.z();
       out.up.row(i) = (qi.conjugate() * V::UnitZ()).transpose();
     }

@@ -73,10 +73,15 @@ inline HandheldRecording simulateHandheld(const HandheldParams& p, std::uint64_t
   seg.push_back({t, t + p.initialRest, 0, Vec3<double>::UnitZ(), 0, Vec3<double>::Zero()});
   t += p.initialRest;
   for (int h = 1; h <= p.holds; ++h) {
+    // every draw in its own statement: the order of function arguments and operands is unspecified, and
+    // the same seed must give the same scenario with every compiler
     const double dm = rnd.uniform(p.moveMin, p.moveMax);
-    Vec3<double> d(rnd.uniform(-1, 1), rnd.uniform(-1, 1), rnd.uniform(-1, 1));
-    seg.push_back({t, t + dm, -1, rnd.unitVector(), rnd.uniform(p.moveAngleMin, p.moveAngleMax) * (rnd.uniform() < 0.5 ? -1 : 1),
-                   d * p.moveDisplacement});
+    const double dx = rnd.uniform(-1, 1), dy = rnd.uniform(-1, 1), dz = rnd.uniform(-1, 1);
+    const Vec3<double> d(dx, dy, dz);
+    const Vec3<double> axis = rnd.unitVector();
+    const double angle = rnd.uniform(p.moveAngleMin, p.moveAngleMax);
+    const double sign = rnd.uniform() < 0.5 ? -1 : 1;
+    seg.push_back({t, t + dm, -1, axis, angle * sign, d * p.moveDisplacement});
     t += dm;
     const double dh = rnd.uniform(p.holdMin, p.holdMax);
     seg.push_back({t, t + dh, h, Vec3<double>::UnitZ(), 0, Vec3<double>::Zero()});
@@ -139,9 +144,11 @@ inline HandheldRecording simulateHandheld(const HandheldParams& p, std::uint64_t
   r.hold.resize(std::size_t(n));
   Random noise(seed, 0x4E4F4953u);
   // initial orientation: a random tilt up to 30° and a random heading
-  Quat<double> q = expQuaternion(Vec3<double>(0, 0, rnd.uniform(-kPi, kPi))) *
-                   expQuaternion(Vec3<double>(rnd.uniform(-1, 1), rnd.uniform(-1, 1), 0).normalized() *
-                                 rnd.uniform(0, 30 * kRadPerDeg));
+  const double heading = rnd.uniform(-kPi, kPi);
+  const double tx = rnd.uniform(-1, 1), ty = rnd.uniform(-1, 1);
+  const double tilt = rnd.uniform(0, 30 * kRadPerDeg);
+  Quat<double> q = expQuaternion(Vec3<double>(0, 0, heading)) *
+                   expQuaternion(Vec3<double>(Vec3<double>(tx, ty, 0).normalized() * tilt));
   const double h = ts / p.substeps;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double ti = double(i) * ts;
