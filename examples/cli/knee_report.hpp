@@ -145,10 +145,15 @@ inline KneeResult runKnee(const KneeInputs& in) {
 
 namespace detail {
 
+/// A number, or null where it is not finite (JSON has no NaN).
+inline nlohmann::json numberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
 inline nlohmann::json stats(const CycleStats<double>& s) {
-  return {{"mean", std::isfinite(s.mean) ? nlohmann::json(s.mean) : nlohmann::json(nullptr)},
-          {"two_sd", std::isfinite(s.twoSd) ? nlohmann::json(s.twoSd) : nlohmann::json(nullptr)}};
+  return {{"mean", numberOrNull(s.mean)}, {"two_sd", numberOrNull(s.twoSd)}};
 }
+
+/// The methods' names in summary.json and the plots, in the order of KneeMethod.
+constexpr const char* kMethodNames[3] = {"detrend", "imufilter", "robust"};
 
 inline void appendNumber(std::string& out, double v) {
   if (std::isfinite(v)) io::csvtext::appendFixed(out, v, 4);
@@ -258,14 +263,12 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
   s["knee_max_deg"] = detail::stats(r.cycles.kneeMaximum());
   s["knee_min_deg"] = detail::stats(r.cycles.kneeMinimum());
   if (withRef) {
-    const char* names[3] = {"detrend", "imufilter", "robust"};
     for (int m = 0; m < 3; ++m)
-      s[names[m]] = {{"rmse_deg", detail::stats(r.reference->rmse[static_cast<std::size_t>(m)].wholeTrial)},
+      s[detail::kMethodNames[m]] = {{"rmse_deg", detail::stats(r.reference->rmse[static_cast<std::size_t>(m)].wholeTrial)},
                      {"rmse_last10_deg", detail::stats(r.reference->rmse[static_cast<std::size_t>(m)].lastCycles)}};
     s["time_shift_samples"] = r.reference->timeShiftSamples;
-    const double rate = r.reference->clockRate, offset = r.reference->clockOffsetFrames;
-    s["clock_rate"] = std::isfinite(rate) ? nlohmann::json(rate) : nlohmann::json(nullptr);
-    s["clock_offset_frames"] = std::isfinite(offset) ? nlohmann::json(offset) : nlohmann::json(nullptr);
+    s["clock_rate"] = detail::numberOrNull(r.reference->clockRate);
+    s["clock_offset_frames"] = detail::numberOrNull(r.reference->clockOffsetFrames);
     s["lcss_kept_fraction"] = r.reference->lcssKeptFraction;
     s["misalignment_source"] = r.misalignment.source;
   }
@@ -273,13 +276,12 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
   // Plots: the data above and a gnuplot script; drawn when gnuplot is installed.
   std::string meanLines;
   if (withRef) {
-    const char* names[3] = {"detrend", "imufilter", "robust"};
     for (int m = 0; m < 3; ++m) {
       const double mean = r.reference->rmse[static_cast<std::size_t>(m)].wholeTrial.mean;
       if (!std::isfinite(mean)) continue;
       meanLines += ", ";
       detail::appendNumber(meanLines, mean);
-      meanLines += " with lines dt 2 lc " + std::to_string(m + 1) + " title '" + names[m] + " mean'";
+      meanLines += " with lines dt 2 lc " + std::to_string(m + 1) + " title '" + detail::kMethodNames[m] + " mean'";
     }
   }
   const std::string script = std::string("# gnuplot knee.gp (in this directory)\n") +

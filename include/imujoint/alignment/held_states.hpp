@@ -96,6 +96,31 @@ struct HeldStates {
 
 namespace detail {
 
+/// Mean gyro over the averaging window [start, end] of hold s (its samples first..last); `count` gets the
+/// samples averaged (the mean is NaN when there are none).
+template <class Derived, class Scalar = typename Derived::Scalar>
+Vec3<Scalar> holdGyroMean(const std::vector<double>& gyroTime, const Eigen::MatrixBase<Derived>& gyro,
+                          const GyroHolds<Scalar>& h, std::size_t s, std::size_t& count) {
+  Vec3<Scalar> sum = Vec3<Scalar>::Zero();
+  count = 0;
+  for (std::size_t k = h.first[s]; k <= h.last[s]; ++k)
+    if (gyroTime[k] >= h.start[s] && gyroTime[k] <= h.end[s]) {
+      sum += gyro.row(static_cast<Eigen::Index>(k)).transpose();
+      ++count;
+    }
+  return sum / static_cast<Scalar>(count);
+}
+
+/// X[s] = X̄_0ᵀ·X̄_s for s = 1..S−1 from per-hold sums of rotations, each projected onto SO(3) (the chordal
+/// mean): A[s] from the gyro, B[s] from the optical frames (step 5).
+template <class Scalar>
+std::vector<Mat3<Scalar>> relativeToFirst(const std::vector<Mat3<Scalar>>& sums) {
+  std::vector<Mat3<Scalar>> out;
+  const Mat3<Scalar> first = projectToRotation(sums[0]);
+  for (std::size_t s = 1; s < sums.size(); ++s) out.push_back(first.transpose() * projectToRotation(sums[s]));
+  return out;
+}
+
 /// Times finite and strictly increasing; names the first index that is not.
 inline void checkTimes(const std::vector<double>& t, const char* name) {
   for (std::size_t i = 0; i < t.size(); ++i) {
@@ -172,16 +197,9 @@ inline GyroHolds<typename Derived::Scalar> findGyroHolds(const std::vector<doubl
                  " rad/s from the first sample); expected state 0 at the start");
   // Second pass with the offset over state 0, trimmed like the averaging window (the untrimmed run ends in the
   // slow start of the first turn, which would bias the offset).
-  sum.setZero();
-  count = 0;
-  for (std::size_t k = holds.first[0]; k <= holds.last[0]; ++k)
-    if (gyroTime[k] >= holds.start[0] && gyroTime[k] <= holds.end[0]) {
-      sum += gyro.row(static_cast<Eigen::Index>(k)).transpose();
-      ++count;
-    }
+  offset = detail::holdGyroMean(gyroTime, gyro, holds, 0, count);
   IMUJOINT_CHECK(count > 0, "findGyroHolds: state 0 has no sample after trimming by marginSeconds = ",
                  params.marginSeconds, " s");
-  offset = sum / static_cast<Scalar>(count);
   detail::stillRuns(gyroTime, gyro, offset, params, holds);
   holds.offset = offset;
   const std::size_t found = holds.first.size();
@@ -215,15 +233,15 @@ std::vector<Mat3<Scalar>> heldImuMeans(const std::vector<double>& gyroTime, cons
     const double w = (t - knots[knot]) / (knots[knot + 1] - knots[knot]);
     return states.offsets[knot] + Scalar(w) * (states.offsets[knot + 1] - states.offsets[knot]);
   };
-  const std::size_t states_ = h.first.size();
-  std::vector<Mat3<Scalar>> sum(states_, Mat3<Scalar>::Zero());
-  count.assign(states_, 0);
+  const std::size_t holds = h.first.size();
+  std::vector<Mat3<Scalar>> sum(holds, Mat3<Scalar>::Zero());
+  count.assign(holds, 0);
   Quat<Scalar> q = Quat<Scalar>::Identity();
   const std::size_t n = gyroTime.size();
   std::size_t hold = 0;
   for (std::size_t k = 0; k < n; ++k) {
-    while (hold < states_ && gyroTime[k] > h.end[hold]) ++hold;
-    if (hold < states_ && gyroTime[k] >= h.start[hold]) {
+    while (hold < holds && gyroTime[k] > h.end[hold]) ++hold;
+    if (hold < holds && gyroTime[k] >= h.start[hold]) {
       sum[hold] += q.toRotationMatrix();
       ++count[hold];
     }
@@ -262,16 +280,11 @@ inline HeldStates<typename Derived::Scalar> findHeldStates(const std::vector<dou
 
   if (params.compensateOffset && params.offsetPerHold) {
     for (std::size_t s = 0; s < states; ++s) {
-      Vec3<Scalar> sum = Vec3<Scalar>::Zero();
       std::size_t count = 0;
-      for (std::size_t k = h.first[s]; k <= h.last[s]; ++k)
-        if (gyroTime[k] >= h.start[s] && gyroTime[k] <= h.end[s]) {
-          sum += gyro.row(static_cast<Eigen::Index>(k)).transpose();
-          ++count;
-        }
+      const Vec3<Scalar> mean = detail::holdGyroMean(gyroTime, gyro, h, s, count);
       if (count == 0) continue;
       out.offsetTimes.push_back(0.5 * (h.start[s] + h.end[s]));
-      out.offsets.push_back(sum / static_cast<Scalar>(count));
+      out.offsets.push_back(mean);
     }
   }
   // IMU: integrate and average over each window (windows are sorted and disjoint).
@@ -295,12 +308,8 @@ inline HeldStates<typename Derived::Scalar> findHeldStates(const std::vector<dou
     IMUJOINT_CHECK(imuCount[s] > 0, "findHeldStates: hold ", s, " [", h.start[s], ", ", h.end[s],
                    "] s has no gyro sample after trimming; expected minHoldSeconds - 2·marginSeconds above the sample spacing");
   }
-  const Mat3<Scalar> imu0 = detail::projectToRotation(imuMean[0]);
-  const Mat3<Scalar> opt0 = detail::projectToRotation(optMean[0]);
-  for (std::size_t s = 1; s < states; ++s) {
-    out.imu.push_back(imu0.transpose() * detail::projectToRotation(imuMean[s]));
-    out.optical.push_back(opt0.transpose() * detail::projectToRotation(optMean[s]));
-  }
+  out.imu = detail::relativeToFirst(imuMean);
+  out.optical = detail::relativeToFirst(optMean);
   return out;
 }
 

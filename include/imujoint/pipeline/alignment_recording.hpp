@@ -28,11 +28,10 @@ namespace imujoint {
 /// How estimateMisalignment works.
 struct AlignmentRecordingParams {
   bool bruteForce = false;        ///< the paper's grid (0–5°) instead of the closed form. Default false.
-  /// Estimate each gyro's per-axis scale from the holds before solving: a rotation and its conjugate by the
-  /// misalignment have the same angle, so angle(A[s]) = angle(B[s]) for every state whatever R_miss is, and
-  /// with three turns about different axes that fixes the three gains (Gauss-Newton). A MEMS gyro's scale
+  /// Estimate each gyro's per-axis gains jointly with R_miss from all held states (A[s](g) = R_miss·B[s]·R_missᵀ,
+  /// Gauss-Newton with a prior g = 1 ± 1 % per axis), then solve with the corrected A[s]. A MEMS gyro's scale
   /// error (0.5 % here) otherwise turns a 90° hold by 0.45°, ten times the misalignment accuracy wanted.
-  /// Applied only when well conditioned and within maxGyroScaleError. Default true.
+  /// Not applied (gains 1, a note) when the estimate leaves maxGyroScaleError. Default true.
   bool estimateGyroScale = true;
   /// [1] largest per-axis scale correction accepted (MEMS sensitivity tolerances are about 1-3 %). Default 0.03.
   double maxGyroScaleError = 0.03;
@@ -78,11 +77,7 @@ Vec3<double> applyGyroGain(const std::vector<double>& gyroTime, const Eigen::Mat
   }
   auto relative = [&](const Vec3<double>& gain) {
     std::vector<std::size_t> count;
-    const std::vector<Mat3<double>> sum = heldImuMeans(gyroTime, gyro, states, hp.trapezoid, gain, count);
-    std::vector<Mat3<double>> a;
-    const Mat3<double> a0 = projectToRotation(sum[0]);
-    for (std::size_t s = 1; s < sum.size(); ++s) a.push_back(a0.transpose() * projectToRotation(sum[s]));
-    return a;
+    return relativeToFirst(heldImuMeans(gyroTime, gyro, states, hp.trapezoid, gain, count));
   };
   const MisalignmentSearch<double> search;
   const Mat3<double> m0 = search.closedForm(states.imu, states.optical).rotation;
