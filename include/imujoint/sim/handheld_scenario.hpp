@@ -10,7 +10,8 @@
 /// (sub-stepped) into the orientation body -> global (z up), a position (minimum-jerk
 /// displacements in the movements + tremor). The gyro sample k is the mean rate over
 /// (t_k-1, t_k] (the rotation vector of the true increment / Ts) plus offset and white noise;
-/// the accelerometer is the specific force R^T (a + g e_z) at t_k plus white noise.
+/// the accelerometer sample is the mean of the specific force R^T (a + g e_z) over the same
+/// interval (trapezoid over the sub-steps; the first sample instantaneous) plus white noise.
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -152,19 +153,30 @@ inline HandheldRecording simulateHandheld(const HandheldParams& p, std::uint64_t
   const double h = ts / p.substeps;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double ti = double(i) * ts;
+    auto specificForce = [&](const Quat<double>& qt, double tt) {
+      return Vec3<double>(qt.conjugate() * (linAcc(tt) + Vec3<double>(0, 0, p.gravity)));
+    };
+    Vec3<double> f;
     if (i > 0) {
       const Quat<double> q0 = q;
+      const double t0 = ti - ts;
+      // the accelerometer sample is the mean specific force over the interval, like the gyro's mean rate
+      // (the sample convention of docs/simulator.md): trapezoid rule over the sub-step boundaries
+      f = specificForce(q, t0) / 2;
       for (int s = 0; s < p.substeps; ++s) {
         // midpoint rule per sub-step
-        q = q * expQuaternion(bodyRate(ti - ts + (s + 0.5) * h) * h);
+        q = q * expQuaternion(bodyRate(t0 + (s + 0.5) * h) * h);
         q.normalize();
+        f += specificForce(q, t0 + (s + 1) * h) * (s + 1 < p.substeps ? 1.0 : 0.5);
       }
+      f /= p.substeps;
       const Vec3<double> inc = logQuaternion(Quat<double>(q0.conjugate() * q));
       r.gyro.row(i) = (inc / ts + offset + p.gyroNoise * noise.normal3()).transpose();
     } else {
+      // the first sample has no interval before it: instantaneous, as in the session simulator
       r.gyro.row(i) = (bodyRate(0) + offset + p.gyroNoise * noise.normal3()).transpose();
+      f = specificForce(q, ti);
     }
-    const Vec3<double> f = q.conjugate() * (linAcc(ti) + Vec3<double>(0, 0, p.gravity));
     r.acc.row(i) = (f + p.accNoise * noise.normal3()).transpose();
     r.time(i) = ti;
     r.truth[std::size_t(i)] = q;
