@@ -299,3 +299,71 @@ TEST_CASE_TEMPLATE("fast steady turn: the drift estimate stays bounded (no wrong
   CHECK(err.tail<2>().norm() * kDegPerRad <= 0.5);
   CHECK(worst <= 0.5);
 }
+
+TEST_CASE_TEMPLATE("still before rest is declared: the still window's mean already corrects the strapdown", S, float,
+                   double) {
+  // Stationary, tilted 35°, offset (0.5, -0.8, 1.2) °/s never seen before, noise as above. Before rest is declared
+  // (restMinTime), the reference is a running mean of the accelerometer in a frame that drifts by the offset's
+  // part perpendicular to up, w_perp: uncorrected, the tilt lags by w_perp·t/2. The still window's mean measures
+  // the offset from the first samples, so the error must stay below half of that lag from 0.5 s on.
+  const double ts = 0.01;
+  const Eigen::Vector3d offset = Eigen::Vector3d(0.5, -0.8, 1.2) * kRadPerDeg;
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(35 * kRadPerDeg, Eigen::Vector3d(1, 2, 0.5).normalized()));
+  const Eigen::Vector3d up = upInBody(q);
+  const double perp = (offset - offset.dot(up) * up).norm() * kDegPerRad;
+  std::mt19937 rng(43);
+  std::normal_distribution<double> gyroNoise(0.0, 0.1 * kRadPerDeg), accNoise(0.0, 0.02);
+  auto f = makeFilter<S>(ts);
+  int checked = 0;
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d gyro = offset + test::draw3(gyroNoise, rng);
+    const Eigen::Vector3d acc = gravityReading(q) + test::draw3(accNoise, rng);
+    f.update(gyro.cast<S>(), acc.cast<S>());
+    const double t = i * ts;
+    if (t < 0.5 || f.rest()) continue;
+    CAPTURE(t);
+    CHECK(angleDeg(f.up(), up) <= 0.5 * perp * t / 2);
+    ++checked;
+  }
+  CHECK(checked >= 40);  // 0.5 s to restMinTime (1 s) at least
+}
+
+TEST_CASE_TEMPLATE("a rest that ends in a slow turn keeps the offset it measured before the turn began", S, float,
+                   double) {
+  // 5 s at rest with offset (0.5, -0.8, 1.2) °/s, then a minimum-jerk turn of 30° about a horizontal body axis in
+  // 3 s: its rate starts from zero, so the rest detector ends rest only after the first turn (1-4 °/s) has
+  // passed through its filters. The offset right after rest ends must be the one measured at rest, within
+  // three standard deviations of the filter's own variance (without the rollback to the checkpoint the first
+  // turn leaves about 0.05 °/s, four of them).
+  const double ts = 0.01;
+  const Eigen::Vector3d offset = Eigen::Vector3d(0.5, -0.8, 1.2) * kRadPerDeg;
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized();
+  std::mt19937 rng(44);
+  std::normal_distribution<double> gyroNoise(0.0, 0.1 * kRadPerDeg), accNoise(0.0, 0.02);
+  auto f = makeFilter<S>(ts);
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  const double turn = 30 * kRadPerDeg, duration = 3;
+  bool wasRest = false, checked = false;
+  for (int i = 0; i < 800; ++i) {
+    const double t = i * ts;
+    double rate = 0;
+    if (t > 5 && t < 5 + duration) {
+      const double u = (t - 5) / duration;
+      rate = turn / duration * 30 * u * u * (1 - u) * (1 - u);  // minimum-jerk angle rate
+    }
+    q = q * Eigen::Quaterniond(Eigen::AngleAxisd(rate * ts, axis));
+    const Eigen::Vector3d gyro = rate * axis + offset + test::draw3(gyroNoise, rng);
+    const Eigen::Vector3d acc = gravityReading(q) + test::draw3(accNoise, rng);
+    f.update(gyro.cast<S>(), acc.cast<S>());
+    if (wasRest && !f.rest() && t > 5) {
+      const double sigma = std::sqrt(double(f.state().offsetVariance)) * kDegPerRad;
+      const Eigen::Vector3d err = (f.gyroOffset().template cast<double>() - offset) * kDegPerRad;
+      CAPTURE(err.transpose());
+      CAPTURE(sigma);
+      CHECK(err.cwiseAbs().maxCoeff() <= 3 * sigma);
+      checked = true;
+    }
+    wasRest = f.rest();
+  }
+  CHECK(checked);
+}

@@ -34,6 +34,10 @@
 ///     offset with the gyro's own noise variance (measured at rest): the mean of
 ///     the still window first, then every sample. Between rests the offset's
 ///     variance grows as a random walk, so the next rest weighs it correctly.
+///     The offset's variance also sets what the tilt corrections may teach the
+///     drift rate (4a), and what the still window may teach the strapdown before
+///     rest is declared (1); when rest ends, the measurements of its last
+///     tauRest..2·tauRest are dropped (they may hold the movement's first turn).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -89,6 +93,11 @@ public:
     Scalar refGain = Scalar(1);                     ///< the reference's gain in the last step
     Vec3<Scalar> gyroBias = Vec3<Scalar>::Zero();   ///< rad/s, offset measured at rest
     Scalar offsetVariance = Scalar(0);              ///< (rad/s)², per axis, of gyroBias
+    /// Rest checkpoints of (gyroBias, offsetVariance), rad/s and (rad/s)²: every tauRest of rest the newer
+    /// becomes the older; when rest ends the offset returns to the older (tauRest..2·tauRest back).
+    Vec3<Scalar> checkpointBias = Vec3<Scalar>::Zero(), recentBias = Vec3<Scalar>::Zero();
+    Scalar checkpointVariance = Scalar(0), recentVariance = Scalar(0);
+    Scalar checkpointAge = Scalar(0);               ///< [s] since recentBias was taken
     Vec3<Scalar> motionDrift = Vec3<Scalar>::Zero();  ///< rad/s, extra offset seen in motion
     Mat3<Scalar> scale = Mat3<Scalar>::Zero();      ///< gyro scale/misalignment estimate: rate = (I + scale)(gyro - offset)
     Vec3<Scalar> prevInc = Vec3<Scalar>::Zero();    ///< previous strapdown increment, rad
@@ -172,7 +181,8 @@ public:
   Mat3<Scalar> matrix() const { return orientation().toRotationMatrix(); }
   /// Unit "up" axis (global z) in the body frame; +z before the first sample.
   Vec3<Scalar> up() const { return orientation().conjugate() * Vec3<Scalar>::UnitZ(); }
-  /// The gyro offset used now, rad/s, body frame: the rest estimate plus the drift seen in motion.
+  /// The gyro offset estimate, rad/s, body frame: the rest estimate plus the drift seen in motion (while
+  /// the sensor is still before rest is declared, the strapdown also weighs in the still window's mean).
   Vec3<Scalar> gyroOffset() const { return state_.gyroBias + state_.motionDrift; }
   /// The gyro scale/misalignment estimate (symmetric): the rate used is (I + scale)(gyro - offset).
   const Mat3<Scalar>& gyroScale() const { return state_.scale; }
@@ -194,7 +204,7 @@ private:
   void step(const Vec3<Scalar>& gyro, const Vec3<Scalar>& acc) {
     State& s = state_;
     // 1. strapdown with the corrected rate and the two-sample coning term θ_prev × θ / 12 (Bortz)
-    const Vec3<Scalar> unscaled = gyro - s.gyroBias - s.motionDrift;
+    const Vec3<Scalar> unscaled = gyro - strapdownOffset();
     const Vec3<Scalar> rate = unscaled + s.scale * unscaled;
     s.angularVelocity = rate;
     const Vec3<Scalar> inc = rate * ts_;
@@ -246,9 +256,13 @@ private:
         if (params_.tauDrift > Scalar(0)) {
           // 4a. integral time: the drift is released at rest, so at the start of motion it knows nothing and
           // averages the corrections seen so far (1/t), up to a memory of tauDrift; never shorter than the
-          // reference's own delay tauAcc (the loop would ring).
+          // reference's own delay tauAcc (the loop would ring). Nor shorter than tauAcc times the ratio of the
+          // prior offset spread to the present one: right after a rest has measured the offset, the tilt
+          // corrections of a movement are its linear acceleration, not offset, and a fast integral would
+          // learn them as drift (a hand-held movement of 0.3 m taught it 0.1-0.4 °/s).
           if (s.motionTime < params_.tauDrift) s.motionTime += ts_;  // (capped: no float stall in long runs)
-          const Scalar integralTime = std::min(params_.tauDrift, std::max(params_.tauAcc, s.motionTime));
+          const Scalar known = params_.tauAcc * params_.offsetSigma / std::sqrt(s.offsetVariance);
+          const Scalar integralTime = std::min(params_.tauDrift, std::max({params_.tauAcc, s.motionTime, known}));
           s.motionDrift -= s.rot.transpose() * missingI / integralTime;
         }
         if (learnScale) {
@@ -300,6 +314,7 @@ private:
     const bool wasRest = s.rest;
     s.rest = s.restTime >= params_.restMinTime && s.stillCount > Scalar(0);
     s.offsetVariance += offsetProcess_;
+    checkpointOffset(wasRest);
     if (s.rest) {
       // the drift seen in motion is folded into the offset, which the rest measures as a whole
       s.motionTime = Scalar(0);
@@ -313,6 +328,46 @@ private:
       const Scalar gain = s.offsetVariance / (s.offsetVariance + r);
       s.gyroBias += gain * (y - s.gyroBias);
       s.offsetVariance *= Scalar(1) - gain;
+    }
+  }
+
+  /// The offset the strapdown (step 1) subtracts. While the sensor is still but rest is not declared yet
+  /// (restMinTime), the still window's mean gyro already measures the offset: fused with the estimate by
+  /// their variances (the window's: the gyro's variance at rest over its count). A gyro whose offset is not
+  /// known yet then stops drifting from the first still samples (a hand-held sensor, offset 1 °/s, drifted
+  /// 1-1.4° before its first rest), while a well known offset is barely moved by a window that turns out to
+  /// be the start of a slow turn. Rest itself still waits for restMinTime.
+  Vec3<Scalar> strapdownOffset() const {
+    const State& s = state_;
+    const Vec3<Scalar> offset = s.gyroBias + s.motionDrift;
+    if (s.rest || !(s.stillCount > Scalar(0))) return offset;
+    const Scalar noise = std::max(s.gyroNoiseVar, params_.restNoiseFloor * params_.restNoiseFloor);
+    const Scalar gain = s.offsetVariance / (s.offsetVariance + noise / s.stillCount);
+    return offset + gain * (Vec3<Scalar>(s.stillSum / s.stillCount) - offset);
+  }
+
+  /// The rest detector sees a movement's start only once the tremor filter and the tauRest low-pass have
+  /// followed it, so the last offset measurements of a rest may hold its first turn (the start of a slow
+  /// movement, 1-4 °/s, taught a hand-held rest 0.08 °/s of false offset). Every tauRest of rest the offset
+  /// is checkpointed; when rest ends, it returns to the older checkpoint, tauRest to 2·tauRest back.
+  void checkpointOffset(bool wasRest) {
+    State& s = state_;
+    if (s.rest && !wasRest) {
+      s.checkpointBias = s.recentBias = s.gyroBias + s.motionDrift;
+      s.checkpointVariance = s.recentVariance = s.offsetVariance;
+      s.checkpointAge = Scalar(0);
+    } else if (s.rest) {
+      s.checkpointAge += ts_;
+      if (s.checkpointAge >= params_.tauRest) {
+        s.checkpointBias = s.recentBias;
+        s.checkpointVariance = s.recentVariance;
+        s.recentBias = s.gyroBias;
+        s.recentVariance = s.offsetVariance;
+        s.checkpointAge = Scalar(0);
+      }
+    } else if (wasRest) {
+      s.gyroBias = s.checkpointBias;
+      s.offsetVariance = s.checkpointVariance;
     }
   }
 

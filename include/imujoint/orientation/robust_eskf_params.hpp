@@ -42,8 +42,11 @@ struct RobustEskfParams {
   Scalar restGyroThreshold = Scalar(2 * kRadPerDeg);
   /// [m/s²] rest: largest deviation of an accelerometer sample from its low-pass. Default 0.5.
   Scalar restAccThreshold = Scalar(0.5);
-  /// [s] time both deviations must stay below threshold before rest is declared. Default 1.5.
-  Scalar restMinTime = Scalar(1.5);
+  /// [s] time both deviations must stay below threshold before rest is declared: twice tauRest, the
+  /// low-pass the deviations are taken from (it has then settled to 14 % of a step), so a movement that
+  /// stops is not still while its own low-pass still trails it. Long enough against pauses in motion, short
+  /// enough for the 2 s holds of hand-held recordings. Default 1 (BROAD: the same to 0.001° as 1.5).
+  Scalar restMinTime = Scalar(1);
   /// [s] time constant of the gyro/accelerometer low-pass used for rest detection. Default 0.5.
   Scalar tauRest = Scalar(0.5);
   /// [s] time constant of the two first-order stages that remove hand tremor from the gyro (physiological
