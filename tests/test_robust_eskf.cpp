@@ -367,3 +367,38 @@ TEST_CASE_TEMPLATE("a rest that ends in a slow turn keeps the offset it measured
   }
   CHECK(checked);
 }
+
+TEST_CASE_TEMPLATE("a hand-held movement right after rest is not learnt as gyro drift", S, float, double) {
+  // 5 s at rest (offset (0.5, -0.8, 1.2) °/s), then in 2 s a minimum-jerk turn of 30° about a horizontal axis and
+  // a minimum-jerk displacement of 0.3 m along global x, then rest. The tilt corrections during the movement are
+  // mostly its linear acceleration (up to 0.43 m/s², 2.5° of apparent tilt), not offset: the offset just measured
+  // at rest must stay within three standard deviations of the filter's own variance through the movement.
+  const double ts = 0.01;
+  const Eigen::Vector3d offset = Eigen::Vector3d(0.5, -0.8, 1.2) * kRadPerDeg;
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized();
+  std::mt19937 rng(45);
+  std::normal_distribution<double> gyroNoise(0.0, 0.1 * kRadPerDeg), accNoise(0.0, 0.02);
+  auto f = makeFilter<S>(ts);
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  const double turn = 30 * kRadPerDeg, distance = 0.3, duration = 2;
+  double worst = 0;
+  for (int i = 0; i < 800; ++i) {
+    const double t = i * ts;
+    double rate = 0, a = 0;
+    if (t > 5 && t < 5 + duration) {
+      const double u = (t - 5) / duration;
+      rate = turn / duration * 30 * u * u * (1 - u) * (1 - u);
+      a = distance / (duration * duration) * (60 * u - 180 * u * u + 120 * u * u * u);
+    }
+    q = q * Eigen::Quaterniond(Eigen::AngleAxisd(rate * ts, axis));
+    const Eigen::Vector3d gyro = rate * axis + offset + test::draw3(gyroNoise, rng);
+    const Eigen::Vector3d acc = q.conjugate() * Eigen::Vector3d(a, 0, kG) + test::draw3(accNoise, rng);
+    f.update(gyro.cast<S>(), acc.cast<S>());
+    if (t > 5 && t < 5 + duration + 0.5 && !f.rest()) {  // (while rest lasts into the turn, see the test above)
+      const double sigma = std::sqrt(double(f.state().offsetVariance)) * kDegPerRad;
+      worst = std::max(worst, (f.gyroOffset().template cast<double>() - offset).cwiseAbs().maxCoeff() * kDegPerRad /
+                                  (3 * sigma));
+    }
+  }
+  CHECK(worst <= 1.0);
+}

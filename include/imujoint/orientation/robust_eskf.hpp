@@ -256,13 +256,15 @@ private:
         if (params_.tauDrift > Scalar(0)) {
           // 4a. integral time: the drift is released at rest, so at the start of motion it knows nothing and
           // averages the corrections seen so far (1/t), up to a memory of tauDrift; never shorter than the
-          // reference's own delay tauAcc (the loop would ring). Nor shorter than tauAcc times the ratio of the
-          // prior offset spread to the present one: right after a rest has measured the offset, the tilt
-          // corrections of a movement are its linear acceleration, not offset, and a fast integral would
-          // learn them as drift (a hand-held movement of 0.3 m taught it 0.1-0.4 °/s).
+          // reference's own delay tauAcc (the loop would ring). And never shorter than tauAcc times the ratio
+          // of the prior offset spread to the present one: right after a rest has measured the offset, the
+          // tilt corrections of a movement are its linear acceleration, not offset, and a fast integral would
+          // learn them as drift (a hand-held movement of 0.3 m taught it 0.05-0.4 °/s); as the offset's
+          // variance grows by its random walk, the integral speeds up again.
           if (s.motionTime < params_.tauDrift) s.motionTime += ts_;  // (capped: no float stall in long runs)
           const Scalar known = params_.tauAcc * params_.offsetSigma / std::sqrt(s.offsetVariance);
-          const Scalar integralTime = std::min(params_.tauDrift, std::max({params_.tauAcc, s.motionTime, known}));
+          const Scalar integralTime =
+              std::max(std::min(params_.tauDrift, std::max(params_.tauAcc, s.motionTime)), known);
           s.motionDrift -= s.rot.transpose() * missingI / integralTime;
         }
         if (learnScale) {

@@ -25,8 +25,9 @@ struct RobustEskfParams {
   /// (9.5 % at 0.6). Default 0.6.
   Scalar referenceDamping = Scalar(0.6);
   /// [s] longest integral time of the motion drift rate (the gyro offset seen in motion, from the tilt
-  /// corrections): after rest it grows with the time in motion, from tauAcc up to this; 0 turns the
-  /// drift estimate off. Default 10.
+  /// corrections) while the offset is uncertain: it grows with the time in motion, from tauAcc up to this.
+  /// A measured offset slows it further, to tauAcc · offsetSigma / (the offset's standard deviation).
+  /// 0 turns the drift estimate off. Default 10.
   Scalar tauDrift = Scalar(10);
   /// [s] learning time constant of the gyro scale/misalignment estimate while turning faster than
   /// scaleRate (never shorter, so its loop around the reference, which lags by tauAcc, cannot ring);
