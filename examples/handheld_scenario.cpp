@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   if (const char* v = std::getenv("SCALE_TIME")) params.scaleTime = std::atof(v);
   if (const char* v = std::getenv("TAU_DRIFT")) params.tauDrift = std::atof(v);
   if (const char* v = std::getenv("REST_MIN")) params.restMinTime = std::atof(v);
+  if (const char* v = std::getenv("TAU_ACC")) params.tauAcc = std::atof(v);
   OfflineSmootherd::Params offParams;
   offParams.online = params;
   std::printf("| seed | online, first 0.25 s | online, 0.25 s on | online, rest after 5 s | online, holds | "

@@ -25,6 +25,14 @@
 // ends at its stamp (robust_eskf.hpp step 2): on all 15 BROAD trials the online mean fell from 0.612 to
 // 0.594 deg and the offline mean from 0.536 to 0.521, while this slice (fast translation) rose from
 // 0.5153-0.5205 (online) and 0.6589-0.6604 (offline); docs/robust-eskf.md has the per-trial table.
+// Re-derived again when the online filter learnt to tell hand-held movements from gyro drift (the drift
+// integral no faster than the offset's uncertainty allows, the still window before rest, the rest rollback;
+// robust_eskf.hpp 1, 4a, 5) and the smoother anchored its reference to rests (offline_smoother.hpp 3, 6):
+// the 15-trial online mean fell from 0.594 to 0.592 and the offline mean stayed 0.521, while this slice rose
+// online (the drift learns more slowly after a rest: trials 02, 07, 11 and 16 rose by 0.02-0.034, trials 12,
+// 15, 21, 28 and 33 fell by 0.01-0.03; docs/robust-eskf.md):
+//   robust (online)                    0.5690  0.5756  -> 0.5756 + 0.0066 = 0.582
+//   offline smoother                   0.6818  0.6847  -> 0.6847 + 0.0028 = 0.688
 #include <imujoint/orientation/error_state_kalman.hpp>
 #include <imujoint/orientation/offline_smoother.hpp>
 #include <imujoint/io/orient_csv.hpp>
@@ -41,8 +49,8 @@ namespace {
 
 const std::string kSlice = std::string(IMUJOINT_TEST_DATA_DIR) + "/broad_16_fast_translation_slice.csv";
 constexpr double kImufilterBound = 18.87;
-constexpr double kRobustBound = 0.551;
-constexpr double kOfflineBound = 0.690;
+constexpr double kRobustBound = 0.582;
+constexpr double kOfflineBound = 0.688;
 
 struct Trial {
   io::OrientInput in;

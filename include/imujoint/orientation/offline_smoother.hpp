@@ -9,15 +9,26 @@
 ///     time-reversed recording (gyro negated), backward: two offset trajectories with
 ///     their variances. The backward pass knows the offset at the *start* of each
 ///     motion from the rest after it; the forward pass knows it at the end.
-///  2. Per sample the two offsets are fused by inverse variance; rest = rest in either
-///     pass; the gyro scale/misalignment is the mean of the two passes' final estimates
-///     (each learnt over the whole recording).
-///  3. One strapdown with the fused offset and scale into frame I; accelerometer in I.
-///  4. The gravity reference in I by a zero-phase smoother: RobustEskf's second-order
+///  2. Per sample the two offsets are fused by inverse variance; the gyro
+///     scale/misalignment is the mean of the two passes' final estimates (each learnt
+///     over the whole recording).
+///  3. Rest from the whole recording: RobustEskf's still test with zero-phase filters
+///     (no lag) on every sample, and every still run of at least restMinTime is rest
+///     as a whole. The causal detector declares rest restMinTime late and ends it late;
+///     this one finds the whole of a 2 s hold and ends where the movement starts.
+///  4. One strapdown with the fused offset and scale into frame I; accelerometer in I.
+///  5. The gravity reference in I by a zero-phase smoother: RobustEskf's second-order
 ///     section (same delay and damping, same rest/motion gains) run forward, then
 ///     backward over its output. No lag, so the slow drift of I left by the remaining
 ///     gyro errors passes without the online filter's delay error, and the linear
 ///     acceleration is rejected twice.
+///  6. Rests anchor the reference: during a rest the accelerometer measures gravity only,
+///     so over each rest the reference is the least-squares line through the accelerometer
+///     in I (a line: I still drifts by the remaining offset error). Between rests the two
+///     lines, extrapolated, and the smoothed reference are weighted as the conditional
+///     mean of an Ornstein-Uhlenbeck process with the reference's time constant tauAcc
+///     (sinh weights): rests a few seconds apart are bridged by the gyro, a long motion
+///     keeps the smoothed reference away from its ends.
 /// Unusable samples (orientation_batch.hpp) are skipped by every pass: their rows are
 /// NaN, the strapdown steps over them.
 #include <algorithm>
@@ -77,8 +88,7 @@ public:
     // 1-2. forward pass: offset, its variance, rest; backward pass: its offset fused at once by inverse
     // variance into the forward one (offset holds the fused offset afterwards)
     Samples3<Scalar> offset(n, 3);
-    std::vector<Scalar> varF(std::size_t(n), Scalar(0));
-    std::vector<char> rest(std::size_t(n), 0);
+    std::vector<Scalar> varF(std::size_t(n), Scalar(0));  // forward, then fused offset variance
     Mat3<Scalar> scale = Mat3<Scalar>::Zero();
     {
       RobustEskf<Scalar> f(op, ts_);
@@ -86,7 +96,6 @@ public:
         f.update(gyroAt(i), accAt(i));
         offset.row(i) = f.gyroOffset().transpose();
         varF[std::size_t(i)] = f.state().offsetVariance;
-        rest[std::size_t(i)] = f.rest();
       }
       scale += f.gyroScale();
     }
@@ -100,17 +109,25 @@ public:
         const Scalar wf = Scalar(1) / std::max(varF[std::size_t(i)], std::numeric_limits<Scalar>::min());
         const Scalar wb = Scalar(1) / std::max(b.state().offsetVariance, std::numeric_limits<Scalar>::min());
         offset.row(i) = (wf * offset.row(i) - wb * b.gyroOffset().transpose()) / (wf + wb);
-        rest[std::size_t(i)] = rest[std::size_t(i)] || b.rest();
+        varF[std::size_t(i)] = Scalar(1) / (wf + wb);
       }
       scale += b.gyroScale();
     }
     scale /= Scalar(2);
 
-    // 3. strapdown with the fused offset and scale; q_I goes into out.quaternions for now
+    // 3. rest from the whole recording; its work buffers are the storage of the output and of accI, which
+    // the later steps fill
     Batch out;
-    out.quaternions.setConstant(n, 4, std::numeric_limits<Scalar>::quiet_NaN());
-    out.up.setConstant(n, 3, std::numeric_limits<Scalar>::quiet_NaN());
+    out.quaternions.resize(n, 4);
+    out.up.resize(n, 3);
     Samples3<Scalar> accI(n, 3);
+    const std::vector<char> rest =
+        wholeRecordingRest(gyroIn, accIn, offset, varF, usable, Buffer(out.quaternions.data(), n, 3), Buffer(accI.data(), n, 3),
+                           Buffer(out.up.data(), n, 3));
+    out.quaternions.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+    out.up.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+
+    // 4. strapdown with the fused offset and scale; q_I goes into out.quaternions for now
     const Scalar rMotion = op.tauAcc * op.tauAcc / ts_, rRest = op.tauAccRest * op.tauAccRest / ts_;
     Eigen::Index first = 0;
     while (first < n && !(usable[std::size_t(first)] && accAt(first).squaredNorm() > Scalar(0))) ++first;
@@ -131,10 +148,14 @@ public:
       accI.row(i) = (q * (expQuaternion(V(prevInc * Scalar(-0.5))) * accAt(i))).transpose();
     }
 
-    // 4. zero-phase reference: the online reference section forward (into offset, no longer needed), then
+    // 6a. each rest's line through the accelerometer in I, before the reference passes overwrite it
+    const std::vector<RestLine> lines = restLines(accI, rest, first);
+    // 5. zero-phase reference: the online reference section forward (into offset, no longer needed), then
     // backward over its output (into accI)
     referencePass(accI, offset, usable, rest, first, rMotion, rRest, true);
     referencePass(offset, accI, usable, rest, first, rMotion, rRest, false);
+    // 6b. the rests anchor the reference
+    anchorToRests(accI, usable, lines, first);
     for (Eigen::Index i = first; i < n; ++i) {
       if (!usable[std::size_t(i)]) continue;
       const V g = accI.row(i).transpose();
@@ -154,6 +175,8 @@ public:
   Scalar sampleTime() const { return ts_; }
 
 private:
+  using Buffer = Eigen::Map<Samples3<Scalar>>;
+
   /// RobustEskf's reference section over the usable rows of x (forward or backward), with its gain
   /// schedule: a running mean while the Kalman gain is above the start-up limit, then the second-order
   /// section; tauAccRest at rest, tauAcc in motion.
@@ -188,6 +211,161 @@ private:
         }
       }
       y.row(i) = value.transpose();
+    }
+  }
+
+
+  /// Step 3: RobustEskf's still test on every sample, with zero-phase filters of the same magnitude
+  /// response: the tremor-filtered gyro and the accelerometer within their thresholds of their low-pass,
+  /// the low-passed gyro within its threshold of the fused offset (widened by the offset's spread).
+  /// rest[i] for every sample of a still run at least restMinTime long: the whole run, where the causal
+  /// detector misses its first restMinTime and keeps rest past its end. tremorFree, gyroLow and accLow are
+  /// N×3 work buffers over storage the caller fills later (fresh buffers of this size cost more than the
+  /// filters: the pages are touched for the first time).
+  template <class DG, class DA>
+  std::vector<char> wholeRecordingRest(const Eigen::MatrixBase<DG>& gyroIn, const Eigen::MatrixBase<DA>& accIn,
+                                       const Samples3<Scalar>& offset, const std::vector<Scalar>& offsetVar,
+                                       const std::vector<char>& usable, Buffer tremorFree, Buffer gyroLow,
+                                       Buffer accLow) const {
+    using Row = Eigen::Matrix<Scalar, 1, 3>;
+    const RobustEskfParams<Scalar>& op = params_.online;
+    const Eigen::Index n = gyroIn.rows();
+    std::vector<char> rest(std::size_t(n), 0);
+    if (n == 0) return rest;
+    // The filters of RobustEskf's still test with the same magnitude response and no phase: its two tremor
+    // stages (|H|^2 = 1/(1 + (w tau)^2)^2) are one stage forward and backward; its rest low-pass (one stage)
+    // is matched at the -3 dB frequency 1/tauRest by a stage of sqrt(sqrt(2) - 1)·tauRest forward and
+    // backward. Unusable rows repeat the last usable input (they are never still).
+    const Scalar kTremor = op.tauTremor > Scalar(0) ? -std::expm1(-ts_ / op.tauTremor) : Scalar(1);
+    const Scalar kRest = -std::expm1(-ts_ / (std::sqrt(std::sqrt(Scalar(2)) - Scalar(1)) * op.tauRest));
+    Eigen::Index start = 0;
+    while (start < n && !usable[std::size_t(start)]) ++start;
+    if (start == n) return rest;
+    Row gyro = gyroIn.row(start).template cast<Scalar>(), acc = accIn.row(start).template cast<Scalar>();
+    Row tremor = gyro, accState = acc;
+    for (Eigen::Index i = 0; i < n; ++i) {  // forward: tremor stage into tremorFree, acc stage into accLow
+      if (usable[std::size_t(i)]) {
+        gyro = gyroIn.row(i).template cast<Scalar>();
+        acc = accIn.row(i).template cast<Scalar>();
+      }
+      tremor += kTremor * (gyro - tremor);
+      accState += kRest * (acc - accState);
+      tremorFree.row(i) = tremor;
+      accLow.row(i) = accState;
+    }
+    for (Eigen::Index i = n; i-- > 0;) {  // backward: the tremor stage (then done), then the gyro stage forward
+      tremor += kTremor * (tremorFree.row(i) - tremor);
+      tremorFree.row(i) = tremor;
+    }
+    Row gyroState = tremorFree.row(0);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      gyroState += kRest * (tremorFree.row(i) - gyroState);
+      gyroLow.row(i) = gyroState;
+    }
+    // backward: both rest stages, and the still test on the zero-phase values
+    const Scalar gThr2 = op.restGyroThreshold * op.restGyroThreshold, aThr2 = op.restAccThreshold * op.restAccThreshold;
+    std::vector<char>& still = rest;  // the still flags first, then the runs in place
+    for (Eigen::Index i = n; i-- > 0;) {
+      gyroState += kRest * (gyroLow.row(i) - gyroState);
+      accState += kRest * (accLow.row(i) - accState);
+      if (!usable[std::size_t(i)]) continue;
+      const Scalar offsetThr = op.restGyroThreshold + std::sqrt(Scalar(3) * offsetVar[std::size_t(i)]);
+      still[std::size_t(i)] = (tremorFree.row(i) - gyroState).squaredNorm() < gThr2 &&
+                              (gyroState - offset.row(i)).squaredNorm() < offsetThr * offsetThr &&
+                              (accIn.row(i).template cast<Scalar>() - accState).squaredNorm() < aThr2;
+    }
+    // keep the runs of at least restMinTime
+    const Eigen::Index minRun = std::max<Eigen::Index>(1, static_cast<Eigen::Index>(std::ceil(op.restMinTime / ts_)));
+    Eigen::Index runStart = 0;
+    for (Eigen::Index i = 0; i <= n; ++i) {
+      if (i < n && still[std::size_t(i)]) continue;
+      if (i - runStart < minRun) std::fill(rest.begin() + runStart, rest.begin() + i, char(0));
+      runStart = i + 1;
+    }
+    return rest;
+  }
+
+  /// One rest (samples first..last, all usable) and its least-squares line through the accelerometer in I:
+  /// mean + slope·(i - centre), per sample.
+  struct RestLine {
+    Eigen::Index first, last;
+    Vec3<Scalar> mean, slope;
+    Scalar centre;
+  };
+
+  static std::vector<RestLine> restLines(const Samples3<Scalar>& accI, const std::vector<char>& rest, Eigen::Index first) {
+    using V = Vec3<Scalar>;
+    std::vector<RestLine> lines;
+    const Eigen::Index n = accI.rows();
+    for (Eigen::Index i = first; i < n;) {
+      if (!rest[std::size_t(i)]) {
+        ++i;
+        continue;
+      }
+      RestLine line{i, i, V::Zero(), V::Zero(), Scalar(0)};
+      while (i < n && rest[std::size_t(i)]) ++i;
+      line.last = i - 1;
+      const Scalar count = Scalar(line.last - line.first + 1);
+      line.centre = Scalar(line.first + line.last) / Scalar(2);
+      for (Eigen::Index k = line.first; k <= line.last; ++k) line.mean += accI.row(k).transpose();
+      line.mean /= count;
+      Scalar spread = Scalar(0);
+      for (Eigen::Index k = line.first; k <= line.last; ++k) {
+        const Scalar d = Scalar(k) - line.centre;
+        line.slope += d * (V(accI.row(k).transpose()) - line.mean);
+        spread += d * d;
+      }
+      if (spread > Scalar(0)) line.slope /= spread;
+      lines.push_back(line);
+    }
+    return lines;
+  }
+
+  /// Step 6b: over each rest the reference is its line; between rests it is the Ornstein-Uhlenbeck
+  /// estimate (time constant tauAcc) from the two rests' lines, extrapolated, and the smoothed reference:
+  /// weights sinh(to the other end)/sinh(span) for each line and the remainder (>= 0) for the smoothed
+  /// reference, so close rests are bridged by the gyro alone and long motions keep the smoothed
+  /// reference; before the first and after the last rest the line's weight decays as exp(-distance).
+  void anchorToRests(Samples3<Scalar>& ref, const std::vector<char>& usable, const std::vector<RestLine>& lines,
+                     Eigen::Index first) const {
+    using V = Vec3<Scalar>;
+    if (lines.empty()) return;
+    const Eigen::Index n = ref.rows();
+    auto lineAt = [](const RestLine& line, Eigen::Index i) {
+      return V(line.mean + line.slope * (Scalar(i) - line.centre)).normalized();
+    };
+    const Scalar samplesPerTau = params_.online.tauAcc / ts_;
+    // only the direction of the reference is used (the output loop normalises it)
+    auto set = [&](Eigen::Index i, const V& direction) { ref.row(i) = direction.transpose(); };
+    const double decay = std::exp(-1.0 / double(samplesPerTau));  // e^-1/(tauAcc/Ts): one sample further
+    for (std::size_t r = 0; r <= lines.size(); ++r) {
+      // the motion before rest r (after rest r-1), then rest r itself
+      const Eigen::Index lo = r == 0 ? first : lines[r - 1].last + 1;
+      const Eigen::Index hi = r == lines.size() ? n : lines[r].first;
+      const Scalar span = Scalar(hi - lo + 1) / samplesPerTau;  // from the last rest sample to the next one
+      // sinh(T - x)/sinh(T) = e^-x (1 - e^-2(T-x)) / (1 - e^-2T) and sinh(x)/sinh(T) likewise: no overflow.
+      // e^-x and e^-(T-x) by recurrence in double (no transcendental call per sample)
+      const Scalar den = -std::expm1(Scalar(-2) * span);
+      double fromLeft = 1, toRight = std::exp(-double(hi - lo + 1) / double(samplesPerTau));
+      for (Eigen::Index i = lo; i < hi; ++i) {
+        fromLeft *= decay;
+        toRight /= decay;
+        if (!usable[std::size_t(i)]) continue;
+        Scalar wLeft = 0, wRight = 0;
+        if (r == 0) wRight = Scalar(toRight);
+        else if (r == lines.size()) wLeft = Scalar(fromLeft);
+        else {
+          wLeft = Scalar(fromLeft * (1 - toRight * toRight)) / den;
+          wRight = Scalar(toRight * (1 - fromLeft * fromLeft)) / den;
+        }
+        if (!(wLeft + wRight > std::numeric_limits<Scalar>::epsilon())) continue;  // the smoothed reference as it is
+        V g = std::max(Scalar(0), Scalar(1) - wLeft - wRight) * V(ref.row(i).transpose()).normalized();
+        if (wLeft > Scalar(0)) g += wLeft * lineAt(lines[r - 1], i);
+        if (wRight > Scalar(0)) g += wRight * lineAt(lines[r], i);
+        set(i, g);
+      }
+      if (r < lines.size())
+        for (Eigen::Index i = lines[r].first; i <= lines[r].last; ++i) set(i, lineAt(lines[r], i));
     }
   }
 
