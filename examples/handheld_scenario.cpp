@@ -3,7 +3,7 @@
 // (sim/handheld_scenario.hpp: rest in the hand with tremor 1-5 °/s and sway, gyro offset
 // 0.5-1 °/s per axis, three holds of 2-10 s between movements, 100 Hz). Prints per seed the
 // largest up-axis error (deg) against the truth in each phase, and the issue's bounds.
-// Environment overrides for the ablations in docs/robust-eskf.md: SCALE_TIME, TAU_DRIFT, REST_MIN (s).
+// Environment overrides for the ablations in docs/robust-eskf.md: SCALE_TIME, TAU_DRIFT, REST_MIN, TAU_ACC (s).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -28,6 +28,10 @@ int main(int argc, char** argv) {
   std::printf("| seed | online, first 0.25 s | online, 0.25 s on | online, rest after 5 s | online, holds | "
               "online, holds after 2 s | offline, holds |\n|---|---:|---:|---:|---:|---:|---:|\n");
   double worst[6] = {0, 0, 0, 0, 0, 0};
+  // issue 11's bounds per column (0: none): online <= 1° from 0.25 s on, <= 0.3° at rest from 5 s on,
+  // offline <= 0.2° at every hold
+  const double bound[6] = {0, 1, 0.3, 0, 0, 0.2};
+  int within[6] = {0, 0, 0, 0, 0, 0};
   for (int seed = 1; seed <= seeds; ++seed) {
     const sim::HandheldRecording r = sim::simulateHandheld(sim::HandheldParams{}, std::uint64_t(seed));
     const auto on = RobustEskfd(params, r.sampleTime).batch(r.gyro, r.acc);
@@ -49,10 +53,15 @@ int main(int argc, char** argv) {
       }
     }
     std::printf("| %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f |\n", seed, m[0], m[1], m[2], m[3], m[4], m[5]);
-    for (int k = 0; k < 6; ++k) worst[k] = std::max(worst[k], m[k]);
+    for (int k = 0; k < 6; ++k) {
+      worst[k] = std::max(worst[k], m[k]);
+      if (m[k] <= bound[k]) ++within[k];
+    }
   }
   std::printf("| **worst** | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f |\n", worst[0], worst[1], worst[2], worst[3],
               worst[4], worst[5]);
-  std::printf("| issue 11 bound | – | 1 | 0.3 | 0.3 | 0.3 | 0.2 |\n");
+  std::printf("| issue 11 bound | – | 1 | 0.3 | – | – | 0.2 |\n");
+  std::printf("| seeds within it | – | %d of %d | %d of %d | – | – | %d of %d |\n", within[1], seeds, within[2], seeds,
+              within[5], seeds);
   return 0;
 }
