@@ -162,12 +162,19 @@ inline void appendNumber(std::string& out, double v) {
 
 }  // namespace detail
 
-/// Runs gnuplot on knee.gp in `dir` when it is installed; says how to draw the plots otherwise.
+/// Runs gnuplot on knee.gp in `dir` when it is installed, its two parts at once (two processes); says how
+/// to draw the plots otherwise.
 inline void drawPlots(const std::filesystem::path& dir, bool quiet) {
   const bool have = std::system("command -v gnuplot >/dev/null 2>&1") == 0;
   if (have) {
-    const std::string cmd = "cd '" + dir.string() + "' && gnuplot knee.gp >/dev/null 2>&1";
-    if (std::system(cmd.c_str()) != 0 && !quiet) std::fprintf(stderr, "knee: gnuplot failed; the data and knee.gp are in %s\n", dir.string().c_str());
+    auto part = [&dir](int k) {
+      const std::string cmd = "cd '" + dir.string() + "' && gnuplot -e 'part=" + std::to_string(k) + "' knee.gp >/dev/null 2>&1";
+      return std::system(cmd.c_str());
+    };
+    auto second = std::async(std::launch::async, part, 2);
+    const int first = part(1);
+    if ((first != 0 || second.get() != 0) && !quiet)
+      std::fprintf(stderr, "knee: gnuplot failed; the data and knee.gp are in %s\n", dir.string().c_str());
   } else if (!quiet) {
     std::fprintf(stderr, "knee: gnuplot is not installed; draw the plots with: cd %s && gnuplot knee.gp\n",
                  dir.string().c_str());
@@ -284,23 +291,28 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
       meanLines += " with lines dt 2 lc " + std::to_string(m + 1) + " title '" + detail::kMethodNames[m] + " mean'";
     }
   }
+  const std::string figure8 = std::string("plot 'knee_vs_crank.csv' every ::1 using 1:2:3 with dots lc palette title '") +
+                              (withRef ? "reference" : "robust") + "'\n";
+  // Two parts that gnuplot can draw at once (drawPlots runs part=1 and part=2 side by side; Figure 8's 100k
+  // points take most of the time in each format); without `part` the script draws everything.
   const std::string script = std::string("# gnuplot knee.gp (in this directory)\n") +
+      "# gnuplot -e 'part=1' knee.gp: Figure 8 as PNG and the RMSE plot; part=2: Figure 8 as SVG\n"
+      "if (!exists('part')) part = 0\n"
       "set datafile separator ','\nset key outside\n"
-      "set terminal pngcairo size 1000,600\nset output 'knee_vs_crank.png'\n"
       "set xlabel 'crank angle (deg)'\nset ylabel 'knee angle (deg)'\n"
       // Figure 8: coloured by cycle (the palette runs from the first cycle to the last)
       "set cblabel 'cycle'\nset cbrange [0:*]\nset palette rgbformulae 33,13,10\n"
-      "plot 'knee_vs_crank.csv' every ::1 using 1:2:3 with dots lc palette title '" +
-      (withRef ? "reference" : "robust") + "'\n"
-      "set terminal svg size 1000,600\nset output 'knee_vs_crank.svg'\nreplot\n"
-      "unset colorbox\n"
-      "set terminal pngcairo size 1000,600\nset output 'rmse_per_cycle.png'\n"
-      "set xlabel 'cycle'\nset ylabel 'RMSE (deg)'\n"
+      "if (part != 2) {\n  set terminal pngcairo size 1000,600\n  set output 'knee_vs_crank.png'\n  " + figure8 + "}\n"
+      "if (part != 1) {\n  set terminal svg size 1000,600\n  set output 'knee_vs_crank.svg'\n  " + figure8 + "}\n"
+      "if (part != 2) {\n"
+      "  unset colorbox\n"
+      "  set terminal pngcairo size 1000,600\n  set output 'rmse_per_cycle.png'\n"
+      "  set xlabel 'cycle'\n  set ylabel 'RMSE (deg)'\n"
       // Figures 6-7: the RMSE per cycle with the mean line of each method
-      "plot 'cycles.csv' every ::1 using 1:7 with linespoints lc 1 title 'detrend', '' every ::1 using 1:8 with "
+      "  plot 'cycles.csv' every ::1 using 1:7 with linespoints lc 1 title 'detrend', '' every ::1 using 1:8 with "
       "linespoints lc 2 title 'imufilter', '' every ::1 using 1:9 with linespoints lc 3 title 'robust'" +
       meanLines + "\n"
-      "set terminal svg size 1000,600\nset output 'rmse_per_cycle.svg'\nreplot\n";
+      "  set terminal svg size 1000,600\n  set output 'rmse_per_cycle.svg'\n  replot\n}\n";
   // The plot inputs first; gnuplot then draws (on another core) while angles.csv and summary.json are written.
   io::csvtext::writeFileAtomically(dir / "knee_vs_crank.csv", kneeVsCrank);
   io::csvtext::writeFileAtomically(dir / "cycles.csv", cycles);
