@@ -328,33 +328,47 @@ TEST_CASE_TEMPLATE("still before rest is declared: the still window's mean alrea
   CHECK(checked >= 40);  // 0.5 s to restMinTime (1 s) at least
 }
 
-TEST_CASE_TEMPLATE("a rest that ends in a slow turn keeps the offset it measured before the turn began", S, float,
-                   double) {
-  // 5 s at rest with offset (0.5, -0.8, 1.2) °/s, then a minimum-jerk turn of 30° about a horizontal body axis in
-  // 3 s: its rate starts from zero, so the rest detector ends rest only after the first turn (1-4 °/s) has
-  // passed through its filters. The offset right after rest ends must be the one measured at rest, within
-  // three standard deviations of the filter's own variance (without the rollback to the checkpoint the first
-  // turn leaves about 0.05 °/s, four of them).
+namespace {
+
+/// 8 s at 100 Hz: 5 s at rest with the offset (0.5, -0.8, 1.2) °/s, then in `duration` s a minimum-jerk turn of
+/// `turnDeg` about the horizontal body axis (1, 1, 0)/√2 and a minimum-jerk displacement of `distance` m along
+/// global x, then rest; noise as in the stationary test. `check(filter, t, trueOffset)` runs after every update.
+template <class S, class Check>
+void restThenMove(unsigned seed, double turnDeg, double distance, double duration, Check check) {
   const double ts = 0.01;
   const Eigen::Vector3d offset = Eigen::Vector3d(0.5, -0.8, 1.2) * kRadPerDeg;
   const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized();
-  std::mt19937 rng(44);
+  std::mt19937 rng(seed);
   std::normal_distribution<double> gyroNoise(0.0, 0.1 * kRadPerDeg), accNoise(0.0, 0.02);
   auto f = makeFilter<S>(ts);
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-  const double turn = 30 * kRadPerDeg, duration = 3;
-  bool wasRest = false, checked = false;
+  const double turn = turnDeg * kRadPerDeg;
   for (int i = 0; i < 800; ++i) {
     const double t = i * ts;
-    double rate = 0;
+    double rate = 0, a = 0;
     if (t > 5 && t < 5 + duration) {
       const double u = (t - 5) / duration;
-      rate = turn / duration * 30 * u * u * (1 - u) * (1 - u);  // minimum-jerk angle rate
+      rate = turn / duration * 30 * u * u * (1 - u) * (1 - u);                       // minimum-jerk angle rate
+      a = distance / (duration * duration) * (60 * u - 180 * u * u + 120 * u * u * u);  // and acceleration
     }
     q = q * Eigen::Quaterniond(Eigen::AngleAxisd(rate * ts, axis));
     const Eigen::Vector3d gyro = rate * axis + offset + test::draw3(gyroNoise, rng);
-    const Eigen::Vector3d acc = gravityReading(q) + test::draw3(accNoise, rng);
+    const Eigen::Vector3d acc = q.conjugate() * Eigen::Vector3d(a, 0, kG) + test::draw3(accNoise, rng);
     f.update(gyro.cast<S>(), acc.cast<S>());
+    check(f, t, offset);
+  }
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("a rest that ends in a slow turn keeps the offset it measured before the turn began", S, float,
+                   double) {
+  // A minimum-jerk turn of 30° in 3 s after the rest: its rate starts from zero, so the rest detector ends rest
+  // only after the first turn (1-4 °/s) has passed through its filters. The offset right after rest ends must be
+  // the one measured at rest, within three standard deviations of the filter's own variance (without the
+  // rollback to the checkpoint the first turn leaves about 0.05 °/s, four of them).
+  bool wasRest = false, checked = false;
+  restThenMove<S>(44, 30, 0, 3, [&](const RobustEskf<S>& f, double t, const Eigen::Vector3d& offset) {
     if (wasRest && !f.rest() && t > 5) {
       const double sigma = std::sqrt(double(f.state().offsetVariance)) * kDegPerRad;
       const Eigen::Vector3d err = (f.gyroOffset().template cast<double>() - offset) * kDegPerRad;
@@ -364,41 +378,22 @@ TEST_CASE_TEMPLATE("a rest that ends in a slow turn keeps the offset it measured
       checked = true;
     }
     wasRest = f.rest();
-  }
+  });
   CHECK(checked);
 }
 
 TEST_CASE_TEMPLATE("a hand-held movement right after rest is not learnt as gyro drift", S, float, double) {
-  // 5 s at rest (offset (0.5, -0.8, 1.2) °/s), then in 2 s a minimum-jerk turn of 30° about a horizontal axis and
-  // a minimum-jerk displacement of 0.3 m along global x, then rest. The tilt corrections during the movement are
-  // mostly its linear acceleration (up to 0.43 m/s², 2.5° of apparent tilt), not offset: the offset just measured
-  // at rest must stay within three standard deviations of the filter's own variance through the movement.
-  const double ts = 0.01;
-  const Eigen::Vector3d offset = Eigen::Vector3d(0.5, -0.8, 1.2) * kRadPerDeg;
-  const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized();
-  std::mt19937 rng(45);
-  std::normal_distribution<double> gyroNoise(0.0, 0.1 * kRadPerDeg), accNoise(0.0, 0.02);
-  auto f = makeFilter<S>(ts);
-  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-  const double turn = 30 * kRadPerDeg, distance = 0.3, duration = 2;
+  // In 2 s a minimum-jerk turn of 30° and a displacement of 0.3 m after the rest. The tilt corrections during the
+  // movement are mostly its linear acceleration (up to 0.43 m/s², 2.5° of apparent tilt), not offset: the offset
+  // just measured at rest must stay within three standard deviations of the filter's own variance through the
+  // movement (while rest lasts into the turn, see the test above).
   double worst = 0;
-  for (int i = 0; i < 800; ++i) {
-    const double t = i * ts;
-    double rate = 0, a = 0;
-    if (t > 5 && t < 5 + duration) {
-      const double u = (t - 5) / duration;
-      rate = turn / duration * 30 * u * u * (1 - u) * (1 - u);
-      a = distance / (duration * duration) * (60 * u - 180 * u * u + 120 * u * u * u);
-    }
-    q = q * Eigen::Quaterniond(Eigen::AngleAxisd(rate * ts, axis));
-    const Eigen::Vector3d gyro = rate * axis + offset + test::draw3(gyroNoise, rng);
-    const Eigen::Vector3d acc = q.conjugate() * Eigen::Vector3d(a, 0, kG) + test::draw3(accNoise, rng);
-    f.update(gyro.cast<S>(), acc.cast<S>());
-    if (t > 5 && t < 5 + duration + 0.5 && !f.rest()) {  // (while rest lasts into the turn, see the test above)
+  restThenMove<S>(45, 30, 0.3, 2, [&](const RobustEskf<S>& f, double t, const Eigen::Vector3d& offset) {
+    if (t > 5 && t < 7.5 && !f.rest()) {
       const double sigma = std::sqrt(double(f.state().offsetVariance)) * kDegPerRad;
       worst = std::max(worst, (f.gyroOffset().template cast<double>() - offset).cwiseAbs().maxCoeff() * kDegPerRad /
                                   (3 * sigma));
     }
-  }
+  });
   CHECK(worst <= 1.0);
 }
