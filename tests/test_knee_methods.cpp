@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <vector>
 
 #include "support.hpp"
@@ -141,6 +142,33 @@ TEST_CASE("streaming equals the batch online robust angle, sample by sample, to 
                                       r.shankGyro.row(i).transpose(), r.shankAcc.row(i).transpose()) *
                         kDegPerRad;
     if (i >= a.windows.ns.end()) REQUIRE(knee == a.robustDeg(i));
+  }
+}
+
+TEST_CASE("the two IMUs' jobs are independent: run in reverse order or on two threads, the angles are the same") {
+  // kneeMethodAngles' runBoth: the default runs the thigh's job, then the shank's. A caller's runner that runs
+  // them the other way round, or at once on two threads (as the imujoint command does), must give the same
+  // angles to the bit: neither job reads what the other writes.
+  const sim::Session s = gridSession(1.0, 6);
+  const TwoImuRecording r = recordingOf(s);
+  const KneeMethodAngles a = kneeMethodAngles(r);
+  const KneeMethodAngles reversed =
+      kneeMethodAngles(r, {}, std::nullopt, [](auto&& thighJob, auto&& shankJob) {
+        shankJob();
+        thighJob();
+      });
+  const KneeMethodAngles threads = kneeMethodAngles(r, {}, std::nullopt, [](auto&& thighJob, auto&& shankJob) {
+    auto shank = std::async(std::launch::async, shankJob);
+    thighJob();
+    shank.get();
+  });
+  for (const KneeMethodAngles* b : {&reversed, &threads}) {
+    CHECK(b->windows.ns.end() == a.windows.ns.end());
+    for (Eigen::Index i = a.windows.ns.end(); i < r.size(); ++i) {
+      REQUIRE(b->detrendDeg(i) == a.detrendDeg(i));
+      REQUIRE(b->imufilterDeg(i) == a.imufilterDeg(i));
+      REQUIRE(b->robustDeg(i) == a.robustDeg(i));
+    }
   }
 }
 

@@ -119,7 +119,12 @@ inline KneeResult runKnee(const KneeInputs& in) {
   rec.thighGyro = r.grid.thighGyro;
   rec.shankAcc = r.grid.shankAcc;
   rec.shankGyro = r.grid.shankGyro;
-  r.angles = kneeMethodAngles(rec);
+  // the two IMUs' filters on two threads (the library runs them in sequence unless told otherwise)
+  r.angles = kneeMethodAngles(rec, KneeMethodsParams{}, std::nullopt, [](auto&& thighJob, auto&& shankJob) {
+    auto shank = std::async(std::launch::async, shankJob);
+    thighJob();
+    shank.get();
+  });
   if (in.reference) {
     if (in.misalignment) {
       r.misalignment = readMisalignment(*in.misalignment);

@@ -162,11 +162,24 @@ inline void checkWindowsFit(const KneeWindows& w, Eigen::Index n) {
 }
 
 
+/// Runs two independent jobs one after the other: kneeMethodAngles' default way of running its two IMUs' work.
+/// A caller may pass any callable with this signature that runs them at once (the imujoint command runs
+/// the shank's job on a second thread); both jobs must have finished, or thrown, when it returns.
+struct RunInSequence {
+  template <class A, class B>
+  void operator()(A&& first, B&& second) const {
+    first();
+    second();
+  }
+};
+
 /// The three methods on one recording (a TwoImuRecording; a template so that it is
-/// compiled only where it is used); `windows` overrides the automatic search.
-template <class Recording>
+/// compiled only where it is used); `windows` overrides the automatic search; `runBoth(thighJob,
+/// shankJob)` runs the two IMUs' independent work (default: in sequence).
+template <class Recording, class RunBoth = RunInSequence>
 KneeMethodAngles kneeMethodAngles(const Recording& r, const KneeMethodsParams& p = {},
-                                         const std::optional<KneeWindows>& windows = std::nullopt) {
+                                  const std::optional<KneeWindows>& windows = std::nullopt,
+                                  const RunBoth& runBoth = RunBoth{}) {
   p.validate();
   r.validate();
   KneeMethodAngles out;
@@ -178,49 +191,46 @@ KneeMethodAngles kneeMethodAngles(const Recording& r, const KneeMethodsParams& p
   out.thighGyroOffset = windowMean(r.thighGyro, w.ncThigh);
   out.shankGyroOffset = windowMean(r.shankGyro, w.ncShank);
   const Eigen::Index first = w.ns.end(), m = n - first;
-  const Samples3<double> thighGyro = r.thighGyro.rowwise() - out.thighGyroOffset.transpose();
-  const Samples3<double> shankGyro = r.shankGyro.rowwise() - out.shankGyroOffset.transpose();
-  const Vec3<double> g0Thigh = windowMean(r.thighAcc, w.ns), g0Shank = windowMean(r.shankAcc, w.ns);
+  const Window cycling{first, m};
 
-  // Method 1 (§3): g[n+1] = g[n]·R[n] from g[0], n = 1 the sample after Ns; detrend; eqs. 1–3.
-  // A gyro sample is the mean rate over the interval that ends at its time stamp, so the gravity of
-  // sample n is g[n-1] turned by ω[n] (eq. 4 read with ω[n] applied first): the tracker's rows, which
-  // hold the gravity before each sample's rotation, are taken one sample on.
-  GravityTracker<double> thighTracker(ts), shankTracker(ts);
-  thighTracker.reset(g0Thigh);
-  shankTracker.reset(g0Shank);
-  auto gravityAtStamps = [m](GravityTracker<double>& tracker, const Samples3<double>& gyro) {
+  // Each IMU's three estimates; the knee angle joins them (eqs. 1–3).
+  struct Segment {
+    Samples3<double> detrendGravity, imufilterGravity, robustUp;
+  };
+  auto segment = [&](const Samples3<double>& rawGyro, const Samples3<double>& acc, const Vec3<double>& offset,
+                     const Window& nc) {
+    Segment s;
+    const Samples3<double> gyro = rawGyro.rowwise() - offset.transpose();
+    const Vec3<double> g0 = windowMean(acc, w.ns);
+    // Method 1 (§3): g[n+1] = g[n]·R[n] from g[0], n = 1 the sample after Ns; detrend; eqs. 1–3.
+    // A gyro sample is the mean rate over the interval that ends at its time stamp, so the gravity of
+    // sample n is g[n-1] turned by ω[n] (eq. 4 read with ω[n] applied first): the tracker's rows, which
+    // hold the gravity before each sample's rotation, are taken one sample on.
+    GravityTracker<double> tracker(ts);
+    tracker.reset(g0);
     Samples3<double> g(m, 3);
     g.topRows(m - 1) = tracker.track(gyro.bottomRows(m)).bottomRows(m - 1);
     g.row(m - 1) = tracker.gravity().transpose();
-    return g;
-  };
-  const Eigen::Index level = std::min(p.detrendLevelSamples, m);
-  const Samples3<double> g1 = detrend(gravityAtStamps(thighTracker, thighGyro), level);
-  const Samples3<double> g2 = detrend(gravityAtStamps(shankTracker, shankGyro), level);
-  out.detrendDeg = detail::kneeDegFrom(g1, g2, first, n);
-
-  // Method 2 (§2.2): imufilter with the paper's noise recipe, per IMU, from the sample after Ns.
-  const Window cycling{first, m};
-  auto imufilterGravity = [&](const Samples3<double>& gyro, const Samples3<double>& acc, const Window& nc,
-                              const Vec3<double>& g0) {
+    s.detrendGravity = detrend(g, std::min(p.detrendLevelSamples, m));
+    // Method 2 (§2.2): imufilter with the paper's noise recipe, per IMU, from the sample after Ns.
     ImufilterEskf<double> f(imufilterParamsFromWindows(gyro, acc, nc, cycling), ts);
-    return detail::relativeGravity(f.batch(gyro.bottomRows(m), acc.bottomRows(m)), g0);
-  };
-  out.imufilterDeg = detail::kneeDegFrom(imufilterGravity(thighGyro, r.thighAcc, w.ncThigh, g0Thigh),
-                                         imufilterGravity(shankGyro, r.shankAcc, w.ncShank, g0Shank), first, n);
-
-  // Robust: the whole recording (the still part teaches it the offset), raw gyro; up axis into eqs. 2–3.
-  auto robustUp = [&](const Samples3<double>& gyro, const Samples3<double>& acc) {
+    s.imufilterGravity = detail::relativeGravity(f.batch(gyro.bottomRows(m), acc.bottomRows(m)), g0);
+    // Robust: the whole recording (the still part teaches it the offset), raw gyro; up axis into eqs. 2–3.
     if (p.robustOffline) {
       OfflineSmootherParams<double> sp;
       sp.online = p.robust;
-      return OfflineSmoother<double>(sp, ts).smooth(gyro, acc).up;
+      s.robustUp = OfflineSmoother<double>(sp, ts).smooth(rawGyro, acc).up.bottomRows(m);
+    } else {
+      s.robustUp = RobustEskf<double>(p.robust, ts).batch(rawGyro, acc).up.bottomRows(m);
     }
-    return RobustEskf<double>(p.robust, ts).batch(gyro, acc).up;
+    return s;
   };
-  const Samples3<double> thighUp = robustUp(r.thighGyro, r.thighAcc), shankUp = robustUp(r.shankGyro, r.shankAcc);
-  out.robustDeg = detail::kneeDegFrom(thighUp.bottomRows(m), shankUp.bottomRows(m), first, n);
+  Segment thigh, shank;
+  runBoth([&] { thigh = segment(r.thighGyro, r.thighAcc, out.thighGyroOffset, w.ncThigh); },
+          [&] { shank = segment(r.shankGyro, r.shankAcc, out.shankGyroOffset, w.ncShank); });
+  out.detrendDeg = detail::kneeDegFrom(thigh.detrendGravity, shank.detrendGravity, first, n);
+  out.imufilterDeg = detail::kneeDegFrom(thigh.imufilterGravity, shank.imufilterGravity, first, n);
+  out.robustDeg = detail::kneeDegFrom(thigh.robustUp, shank.robustUp, first, n);
   return out;
 }
 
