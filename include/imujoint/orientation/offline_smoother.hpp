@@ -263,16 +263,16 @@ private:
       gyroLow.row(i) = gyroState;
     }
     // backward: both rest stages, and the still test on the zero-phase values
-    const Scalar gThr2 = op.restGyroThreshold * op.restGyroThreshold, aThr2 = op.restAccThreshold * op.restAccThreshold;
+    using V = Vec3<Scalar>;
     std::vector<char>& still = rest;  // the still flags first, then the runs in place
     for (Eigen::Index i = n; i-- > 0;) {
       gyroState += kRest * (gyroLow.row(i) - gyroState);
       accState += kRest * (accLow.row(i) - accState);
       if (!usable[std::size_t(i)]) continue;
-      const Scalar offsetThr = op.restGyroThreshold + std::sqrt(Scalar(3) * offsetVar[std::size_t(i)]);
-      still[std::size_t(i)] = (tremorFree.row(i) - gyroState).squaredNorm() < gThr2 &&
-                              (gyroState - offset.row(i)).squaredNorm() < offsetThr * offsetThr &&
-                              (accIn.row(i).template cast<Scalar>() - accState).squaredNorm() < aThr2;
+      still[std::size_t(i)] = detail::stillSample(op, V(tremorFree.row(i).transpose()), V(gyroState.transpose()),
+                                                  V(offset.row(i).transpose()), offsetVar[std::size_t(i)],
+                                                  V(accIn.row(i).transpose().template cast<Scalar>()),
+                                                  V(accState.transpose()));
     }
     // keep the runs of at least restMinTime
     const Eigen::Index minRun = std::max<Eigen::Index>(1, static_cast<Eigen::Index>(std::ceil(op.restMinTime / ts_)));

@@ -70,6 +70,22 @@ inline void renormalise(Quat<Scalar>& q) {
   q.coeffs() *= (Scalar(3) - q.squaredNorm()) / Scalar(2);
 }
 
+/// The still test of RobustEskf's rest detection (step 5) on one sample, shared with OfflineSmoother's
+/// whole-recording rest: the (tremor-filtered) gyro within restGyroThreshold of its low-pass, the
+/// accelerometer within restAccThreshold of its low-pass, and the low-passed gyro within the threshold of
+/// the offset estimate (a gyro at rest reads only its offset; without this a steady turn would pass for
+/// rest), widened by the estimate's uncertainty (its standard deviation in magnitude, sqrt(3·variance);
+/// at the start the offset is not known yet).
+template <class Scalar>
+inline bool stillSample(const RobustEskfParams<Scalar>& p, const Vec3<Scalar>& gyro, const Vec3<Scalar>& gyroLow,
+                        const Vec3<Scalar>& offset, Scalar offsetVariance, const Vec3<Scalar>& acc,
+                        const Vec3<Scalar>& accLow) {
+  const Scalar gThr = p.restGyroThreshold, aThr = p.restAccThreshold;
+  const Scalar offsetThr = gThr + std::sqrt(Scalar(3) * offsetVariance);
+  return (gyro - gyroLow).squaredNorm() < gThr * gThr && (gyroLow - offset).squaredNorm() < offsetThr * offsetThr &&
+         (acc - accLow).squaredNorm() < aThr * aThr;
+}
+
 }  // namespace detail
 
 
@@ -296,15 +312,7 @@ private:
     s.restGyro += kRest_ * (*g - s.restGyro);
     s.restAcc += kRest_ * (*a - s.restAcc);
     s.gyroNoiseVar += kRest_ * ((gyro - s.restGyro).squaredNorm() / Scalar(3) - s.gyroNoiseVar);
-    const Scalar gThr = params_.restGyroThreshold, aThr = params_.restAccThreshold;
-    // still: the filtered samples close to their low-pass, and the low-passed gyro close to the offset estimate
-    // (a gyro at rest reads only its offset; without this a steady turn would pass for rest), the threshold
-    // widened by the offset's uncertainty (its standard deviation in magnitude; at the start the offset is not
-    // known yet)
-    const Scalar offsetThr = gThr + std::sqrt(Scalar(3) * s.offsetVariance);
-    const bool still = (*g - s.restGyro).squaredNorm() < gThr * gThr &&
-                       (s.restGyro - gyroOffset()).squaredNorm() < offsetThr * offsetThr &&
-                       (*a - s.restAcc).squaredNorm() < aThr * aThr;
+    const bool still = detail::stillSample(params_, *g, s.restGyro, gyroOffset(), s.offsetVariance, *a, s.restAcc);
     s.restTime = still ? s.restTime + ts_ : Scalar(0);
     if (still) {
       s.stillSum += gyro;
