@@ -7,13 +7,14 @@
 //   cmake --build build --target bench_lcss_aligner
 //   build/benchmarks/bench_lcss_aligner --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <cmath>
-#include <fstream>
 #include <random>
 #include <string>
 
 #include <benchmark/benchmark.h>
 
 #include <imujoint/alignment/lcss_aligner.hpp>
+
+#include "process_memory.hpp"
 
 using namespace imujoint;
 
@@ -36,20 +37,6 @@ struct Trial {
     }
   }
 };
-
-double peakRssMB() {
-  std::ifstream status("/proc/self/status");
-  std::string key;
-  while (status >> key) {
-    if (key == "VmHWM:") {
-      double kb = 0.0;
-      status >> kb;
-      return kb / 1024.0;
-    }
-    std::getline(status, key);
-  }
-  return 0.0;
-}
 
 class LcssFixture : public benchmark::Fixture {
 public:
@@ -82,7 +69,7 @@ void run(benchmark::State& state, const Trial& trial, Eigen::Index window, bool 
   if (fresh) lcss.match(trial.imu, trial.reference);  // the same workspace, for the counter
   state.counters["workspace_MB"] = double(lcss.workspaceBytes()) / (1024.0 * 1024.0);
   state.counters["pairs_MB"] = double(pairs * 2 * sizeof(Eigen::Index)) / (1024.0 * 1024.0);
-  state.counters["peak_rss_MB"] = peakRssMB();
+  state.counters["peak_rss_MB"] = bench::peakResidentMB();
 }
 
 }  // namespace

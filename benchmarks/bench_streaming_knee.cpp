@@ -8,26 +8,17 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <malloc.h>
 
 #include <imujoint/pipeline/streaming_knee_angle.hpp>
 #include <imujoint/sim.hpp>
 
+#include "process_memory.hpp"
+
 namespace {
 
 using namespace imujoint;
-
-/// Resident set size in kB (Linux /proc/self/statm), 0 where unavailable.
-double residentKiB() {
-  long pages = 0, resident = 0;
-  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
-    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
-    std::fclose(f);
-  }
-  return double(resident) * 4.0;
-}
 
 template <class S>
 struct Pairs {
@@ -72,7 +63,7 @@ void streamingTwoHoursMemory(benchmark::State& state) {
   constexpr long kPairs = 2L * 3600L * 100L;  // two hours at 100 Hz
   for (auto _ : state) {
     StreamingKneeAngle<double> knee(0.01);
-    const double rssBefore = residentKiB();
+    const double rssBefore = bench::residentKiB();
     const double heapBefore = double(mallinfo2().uordblks);
     double last = 0;
     for (long k = 0; k < kPairs; ++k) {
@@ -82,7 +73,7 @@ void streamingTwoHoursMemory(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(last);
     state.counters["heap_growth_bytes"] = double(mallinfo2().uordblks) - heapBefore;
-    state.counters["rss_growth_kB"] = residentKiB() - rssBefore;
+    state.counters["rss_growth_kB"] = bench::residentKiB() - rssBefore;
     state.counters["finite_at_end"] = std::isfinite(last) ? 1.0 : 0.0;
     state.counters["object_bytes"] = double(sizeof(knee));
   }

@@ -283,3 +283,87 @@ TEST_CASE("reference.csv reader error: a header without data rows") {
   CHECK_THROWS_WITH_AS(io::readReferenceCsv(p), doctest::Contains("ref_header_only.csv: no data rows after the header"),
                        imujoint::Error);
 }
+
+TEST_CASE("MetabaseCsvWriter writes sample by sample the bytes writeMetabaseCsv writes, and a refused sample leaves no file") {
+  io::MetabaseStream s;
+  s.quantity = io::MetabaseQuantity::AngularRate;
+  s.utcOffsetMinutes = -330;
+  const int n = 40000;  // ~3 MB of text: several of the writer's 1 MiB blocks
+  s.values.resize(n, 3);
+  for (int k = 0; k < n; ++k) {
+    s.epochMs.push_back(1700000000000 + 10 * k + (k % 3));
+    for (int i = 0; i < 3; ++i) s.values(k, i) = std::round(std::sin(0.01 * k + i) * 2000.0 * 16.4) / 16.4;
+  }
+  const fs::path whole = scratch("writer_whole.csv"), streamed = scratch("writer_streamed.csv");
+  fs::remove(streamed);
+  io::writeMetabaseCsv(whole, s);
+  {
+    io::MetabaseCsvWriter w(streamed, s.quantity, s.utcOffsetMinutes);
+    for (int k = 0; k < n; ++k) {
+      w.add(s.epochMs[static_cast<std::size_t>(k)], s.values(k, 0), s.values(k, 1), s.values(k, 2));
+      if (k == n / 2) CHECK_FALSE(fs::exists(streamed));  // nothing under the final name before commit()
+    }
+    CHECK(w.size() == static_cast<std::size_t>(n));
+    w.commit();
+  }
+  CHECK(io::csvtext::readFile(streamed) == io::csvtext::readFile(whole));
+
+  const fs::path refused = scratch("writer_refused.csv");
+  fs::remove(refused);
+  const auto leftovers = [&] {
+    int count = 0;
+    for (const auto& e : fs::directory_iterator(refused.parent_path()))
+      count += e.path().filename().string().rfind("writer_refused.csv", 0) == 0 ? 1 : 0;
+    return count;
+  };
+  {
+    io::MetabaseCsvWriter w(refused, io::MetabaseQuantity::Acceleration, 120);
+    w.add(1000, 0.0, 0.0, 1.0);
+    CHECK_THROWS_WITH_AS(w.add(999, 0.0, 0.0, 1.0), doctest::Contains("writer_refused.csv: epoch goes backwards at sample 1"),
+                         imujoint::Error);
+    CHECK_THROWS_WITH_AS(w.add(1001, 0.0, std::numeric_limits<double>::infinity(), 1.0),
+                         doctest::Contains("non-finite value at sample 1"), imujoint::Error);
+  }  // never committed: the temporary file goes with the writer
+  CHECK(leftovers() == 0);
+  CHECK_THROWS_WITH_AS(io::MetabaseCsvWriter(refused, io::MetabaseQuantity::Acceleration, 24 * 60),
+                       doctest::Contains("UTC offset 1440 min"), imujoint::Error);
+  CHECK(leftovers() == 0);
+}
+
+TEST_CASE("ReferenceCsvWriter writes frame by frame the bytes writeReferenceCsv writes; a refused frame leaves no file") {
+  io::ReferenceTable t;
+  const int n = 5000;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  t.pedal.resize(n, 3);
+  for (int k = 0; k < n; ++k) {
+    t.time.push_back(k / 100.0);
+    Mat3<double> r = Eigen::AngleAxisd(0.001 * k, Vec3<double>(0.0, 1.0, 0.0)).toRotationMatrix();
+    t.thigh.push_back(k % 97 == 0 ? Mat3<double>::Constant(nan) : r);
+    t.shank.push_back(r.transpose());
+    t.pedal.row(k) << std::cos(0.01 * k), -0.1, k % 89 == 0 ? nan : std::sin(0.01 * k);
+  }
+  const fs::path whole = scratch("ref_whole.csv"), streamed = scratch("ref_streamed.csv");
+  io::writeReferenceCsv(whole, t);
+  {
+    io::ReferenceCsvWriter w(streamed);
+    for (int k = 0; k < n; ++k)
+      w.add(t.time[static_cast<std::size_t>(k)], t.thigh[static_cast<std::size_t>(k)],
+            t.shank[static_cast<std::size_t>(k)], t.pedal.row(k).transpose());
+    CHECK(w.size() == static_cast<std::size_t>(n));
+    w.commit();
+  }
+  CHECK(io::csvtext::readFile(streamed) == io::csvtext::readFile(whole));
+  const fs::path refused = scratch("ref_writer_refused.csv");
+  fs::remove(refused);
+  {
+    io::ReferenceCsvWriter w(refused);
+    w.add(1.0, t.thigh[1], t.shank[1], Vec3<double>::Zero());
+    CHECK_THROWS_WITH_AS(w.add(1.0000001, t.thigh[1], t.shank[1], Vec3<double>::Zero()),
+                         doctest::Contains("at frame 1 is written as 1.000000, not after the previous frame's"),
+                         imujoint::Error);
+    CHECK_THROWS_WITH_AS(w.add(nan, t.thigh[1], t.shank[1], Vec3<double>::Zero()),
+                         doctest::Contains("time nan at frame 1; expected finite"), imujoint::Error);
+  }
+  for (const auto& e : fs::directory_iterator(refused.parent_path()))
+    CHECK(e.path().filename().string().rfind("ref_writer_refused.csv", 0) != 0);
+}

@@ -659,3 +659,103 @@ TEST_CASE("writeSession into an existing non-empty directory refuses, or replace
     CHECK(e.path().filename().string().find(".old-") == std::string::npos);
   }
 }
+
+namespace {
+
+/// Every file under `a` has a byte-identical twin under `b`, and b has no other file.
+int sameFiles(const fs::path& a, const fs::path& b) {
+  int files = 0, inB = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(a)) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path rel = fs::relative(entry.path(), a);
+    INFO(rel.string());
+    REQUIRE(fs::exists(b / rel));
+    CHECK(slurp(entry.path()) == slurp(b / rel));
+    ++files;
+  }
+  for (const auto& entry : fs::recursive_directory_iterator(b)) inB += entry.is_regular_file() ? 1 : 0;
+  CHECK(inB == files);
+  return files;
+}
+
+}  // namespace
+
+TEST_CASE("writeSimulatedSession writes, sample by sample, the files writeSession writes from memory, byte for byte") {
+  // The streamed files come from the same random sources as simulate()'s arrays but through
+  // another path (one sample at a time, the optical gaps drawn ahead of the frames), so
+  // equality of every byte checks the streaming path against the in-memory one.
+  struct Case {
+    const char* name;
+    bool optical, alignment;
+    std::uint64_t seed;
+    double minutes;
+  };
+  for (const Case c : {Case{"full", true, true, 2024, 0.3}, Case{"full_other_seed", true, true, 7, 0.2},
+                       Case{"no_alignment", true, false, 11, 0.2}, Case{"imu_only", false, false, 53, 0.1}}) {
+    CAPTURE(c.name);
+    sim::SessionParams p = shortSession(c.minutes, 5.0);
+    p.optical.enabled = c.optical;
+    p.protocol.alignment = c.alignment;
+    p.optical.occlusionsPerMinute = 30.0;  // many gaps, overlapping ones too, in every channel
+    const sim::Session s = sim::simulate(p, c.seed);
+    const fs::path memory = scratchDir(std::string("memory_") + c.name), streamed = scratchDir(std::string("streamed_") + c.name);
+    sim::writeSession(s, memory);
+    const sim::SessionSummary summary = sim::writeSimulatedSession(p, c.seed, streamed);
+    CHECK(sameFiles(memory, streamed) == (c.alignment ? 12 : c.optical ? 7 : 6));
+    // The summary is the session's: same counts, bias at the end and truth.json.
+    const sim::SessionSummary expected = sim::summarise(s);
+    CHECK(summary.trial.thighGyro.samples == s.trial.thigh.gyro.time.size());
+    CHECK(summary.trial.shankAcc.firstEpochMs == s.trial.shank.acc.epochMs.front());
+    CHECK(summary.trial.referenceFrames == s.trial.reference.time.size());
+    CHECK(summary.trial.occludedThighFrames == expected.trial.occludedThighFrames);
+    CHECK(summary.alignment.referenceFrames == s.alignment.reference.time.size());
+    CHECK(summary.truth.shank.gyroBiasEnd == s.truth.shank.gyroBiasEnd);
+    CHECK(summary.truth.cycleStarts == s.truth.cycleStarts);
+    CHECK(summary.truth.series.time.empty());
+    CHECK(sim::truthJson(summary) == sim::truthJson(s));
+    if (c.optical) CHECK(expected.trial.occludedThighFrames > 0);
+  }
+}
+
+TEST_CASE("writeSimulatedSession keeps writeSession's directory rules: refuses, replaces whole, leaves nothing behind") {
+  const sim::SessionParams p = shortSession(0.1, 5.0);
+  const fs::path dir = scratchDir("streamed_existing");
+  fs::create_directories(dir);
+  std::ofstream(dir / "notes.txt") << "mine";
+  CHECK_THROWS_WITH_AS(sim::writeSimulatedSession(p, 4, dir), doctest::Contains("exists and is not empty"),
+                       imujoint::Error);
+  CHECK(slurp(dir / "notes.txt") == "mine");
+  sim::writeSimulatedSession(p, 4, dir, sim::OnExisting::Replace);
+  CHECK(!fs::exists(dir / "notes.txt"));
+  CHECK(fs::exists(dir / "alignment" / "reference.csv"));
+  const fs::path base = scratchDir("streamed_blocked");
+  fs::create_directories(base);
+  std::ofstream(base / "a_file") << "not a directory";
+  CHECK_THROWS_AS(sim::writeSimulatedSession(p, 3, base / "a_file" / "session"), imujoint::Error);
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(base)) names.push_back(e.path().filename().string());
+  CHECK(names == std::vector<std::string>{"a_file"});
+  sim::SessionParams bad = p;
+  bad.leg.thighLength = -1.0;
+  CHECK_THROWS_WITH_AS(sim::writeSimulatedSession(bad, 3, base / "bad"), doctest::Contains("thighLength"),
+                       imujoint::Error);
+  CHECK(!fs::exists(base / "bad"));
+}
+
+TEST_CASE("Random::skipNormals(n) leaves the source where n calls of normal() leave it") {
+  for (const std::uint64_t n : {0u, 1u, 2u, 3u, 10u, 11u, 1001u}) {
+    for (const int before : {0, 1}) {  // from a fresh source, and from one holding a spare value
+      CAPTURE(n);
+      CAPTURE(before);
+      sim::Random drawn(99, 5), skipped(99, 5);
+      for (int k = 0; k < before; ++k) {
+        drawn.normal();
+        skipped.normal();
+      }
+      for (std::uint64_t k = 0; k < n; ++k) drawn.normal();
+      skipped.skipNormals(n);
+      for (int k = 0; k < 5; ++k) CHECK(drawn.normal() == skipped.normal());
+      CHECK(drawn.uniform() == skipped.uniform());
+    }
+  }
+}

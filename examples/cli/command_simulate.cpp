@@ -60,7 +60,7 @@ void addCommonOptions(CLI::App* cmd, SimulateOptions& o) {
   cmd->add_flag("--force", o.force, "replace the output directory when it exists and is not empty (all its files)");
 }
 
-sim::Session simulateAndWrite(const SimulateOptions& o, const std::filesystem::path& dir, double& seconds) {
+sim::SessionSummary simulateAndWrite(const SimulateOptions& o, const std::filesystem::path& dir, double& seconds) {
   IMUJOINT_CHECK(!dir.empty(), "--out is empty; expected a directory path for the session");
   std::error_code ec;
   IMUJOINT_CHECK(o.force || !std::filesystem::is_directory(dir, ec) || std::filesystem::is_empty(dir, ec),
@@ -72,13 +72,15 @@ sim::Session simulateAndWrite(const SimulateOptions& o, const std::filesystem::p
   sim::SessionParams params;
   params.protocol.pedallingMinutes = o.minutes;
   const auto t0 = std::chrono::steady_clock::now();
-  sim::Session session = sim::simulate(params, seed);
-  sim::writeSession(session, dir, o.force ? sim::OnExisting::Replace : sim::OnExisting::Refuse);
+  // Sample by sample to the files: constant memory for any --minutes (the in-memory
+  // Session of a 10-hour session would need 4.4 GB).
+  sim::SessionSummary session =
+      sim::writeSimulatedSession(params, seed, dir, o.force ? sim::OnExisting::Replace : sim::OnExisting::Refuse);
   seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return session;
 }
 
-void printSummary(const sim::Session& s, const std::filesystem::path& dir, double seconds) {
+void printSummary(const sim::SessionSummary& s, const std::filesystem::path& dir, double seconds) {
   const sim::SessionTruth& t = s.truth;
   auto line = [](const char* fmt, auto... args) {
     std::printf(fmt, args...);
@@ -90,22 +92,19 @@ void printSummary(const sim::Session& s, const std::filesystem::path& dir, doubl
        s.trial.duration, t.pedallingStart, s.params.protocol.pedallingMinutes, t.pedallingStart, t.rampEnd);
   struct File {
     const char* name;
-    const sim::ImuStream* stream;
+    const sim::StreamSummary* stream;
   };
-  for (const File& f : {File{"thigh_acc.csv", &s.trial.thigh.acc}, File{"thigh_gyro.csv", &s.trial.thigh.gyro},
-                        File{"shank_acc.csv", &s.trial.shank.acc}, File{"shank_gyro.csv", &s.trial.shank.gyro}}) {
-    const double span = f.stream->time.empty() ? 0.0 : f.stream->time.back() - f.stream->time.front();
-    line("  %-15s %7zu samples, %.2f Hz mean, first epoch %lld ms", f.name, f.stream->time.size(),
-         span > 0 ? static_cast<double>(f.stream->time.size() - 1) / span : 0.0,
-         static_cast<long long>(f.stream->epochMs.empty() ? 0 : f.stream->epochMs.front()));
+  for (const File& f : {File{"thigh_acc.csv", &s.trial.thighAcc}, File{"thigh_gyro.csv", &s.trial.thighGyro},
+                        File{"shank_acc.csv", &s.trial.shankAcc}, File{"shank_gyro.csv", &s.trial.shankGyro}}) {
+    line("  %-15s %7zu samples, %.2f Hz mean, first epoch %lld ms", f.name, f.stream->samples,
+         f.stream->meanRateHz(), static_cast<long long>(f.stream->firstEpochMs));
   }
   if (s.params.optical.enabled) {
-    std::size_t occluded = 0;
-    for (const auto& m : s.trial.reference.thigh) occluded += m.allFinite() ? 0 : 1;
     line("  %-15s %7zu frames at %.0f Hz, starts %.2f s before pedalling, clock drift %.1f ppm "
          "(%.1f samples over the trial), %zu occluded thigh frames",
-         "reference.csv", s.trial.reference.time.size(), s.params.optical.rateHz, s.params.optical.leadSeconds,
-         t.opticalDriftPpm, t.opticalDriftPpm * 1e-6 * s.trial.duration * s.params.optical.rateHz, occluded);
+         "reference.csv", s.trial.referenceFrames, s.params.optical.rateHz, s.params.optical.leadSeconds,
+         t.opticalDriftPpm, t.opticalDriftPpm * 1e-6 * s.trial.duration * s.params.optical.rateHz,
+         s.trial.occludedThighFrames);
   }
   line("cadence: %.2f rpm mean over %zu complete cycles (target %.0f rpm)", t.cadenceMeanRpm,
        t.cycleStarts.empty() ? std::size_t{0} : t.cycleStarts.size() - 1, s.params.cadence.targetRpm);
@@ -118,7 +117,7 @@ void printSummary(const sim::Session& s, const std::filesystem::path& dir, doubl
   }
   if (s.params.protocol.alignment)
     line("alignment/: %.1f s recording, stationary then three held orientations", s.alignment.duration);
-  line("truth: truth.json, truth.csv (%zu rows, one per thigh gyro sample)", t.series.time.size());
+  line("truth: truth.json, truth.csv (%zu rows, one per thigh gyro sample)", s.trial.thighGyro.samples);
 }
 
 }  // namespace
@@ -130,7 +129,7 @@ void addSimulateCommand(CLI::App& app) {
   simulate->add_option("--out", simOptions->out, "session directory to write (new or empty, or --force)")->required();
   simulate->callback([simOptions]() {
     double seconds = 0.0;
-    const sim::Session s = simulateAndWrite(*simOptions, simOptions->out, seconds);
+    const sim::SessionSummary s = simulateAndWrite(*simOptions, simOptions->out, seconds);
     std::printf("wrote %s: %.1f min pedalling, %zu cycles, knee %.1f..%.1f deg, %.2f s\n", simOptions->out.c_str(),
                 s.params.protocol.pedallingMinutes,
                 s.truth.cycleStarts.empty() ? std::size_t{0} : s.truth.cycleStarts.size() - 1, s.truth.kneeMinDeg,
@@ -149,7 +148,7 @@ void addSimulateCommand(CLI::App& app) {
             ("imujoint-demo-" + demoOptions->seed + "-" + std::to_string(stamp));
     }
     double seconds = 0.0;
-    const sim::Session s = simulateAndWrite(*demoOptions, dir, seconds);
+    const sim::SessionSummary s = simulateAndWrite(*demoOptions, dir, seconds);
     printSummary(s, dir, seconds);
     // The whole pipeline on it, as `imujoint knee --session DIR --out DIR/knee`: alignment recording ->
     // misalignment, reference aligned in time, cycles, the statistics of the paper's Tables 1 and 2, plots.

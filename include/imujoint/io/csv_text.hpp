@@ -251,50 +251,121 @@ inline std::filesystem::path checkOutputFile(const std::filesystem::path& path) 
   return target;
 }
 
-/// Writes `content` to `path` through a temporary file in the same directory and a
-/// rename, so a failure never leaves a partial file under the final name. A symbolic
-/// link is followed (its target is replaced, the link stays); an existing target must
-/// be a regular file (a directory, device, FIFO or socket is refused before anything
-/// is written, see checkOutputFile()) and keeps its permission bits.
-inline void writeFileAtomically(const std::filesystem::path& path, const std::string& content) {
-  namespace fs = std::filesystem;
-  const fs::path target = checkOutputFile(path);
-  const std::string name = printable(path.string());
-  std::error_code ec;
-  const fs::file_status st = fs::status(target, ec);
-  const bool exists = fs::exists(st);
-  // A name of our own beside the target (same file system, so the rename is atomic),
-  // created exclusively ("x": fails if anything, even a link, already has that name),
-  // so that two writers never share it and a user's own file is never overwritten.
-  std::random_device entropy;
-  fs::path tmp;
-  std::FILE* file = nullptr;
-  int error = 0;
-  for (int attempt = 0; attempt < 8 && file == nullptr; ++attempt) {
-    tmp = target;
-    tmp += ".tmp-" + std::to_string(entropy());
+/// A file written piece by piece under a temporary name beside `path` and renamed
+/// into place by commit(), so a failure (or an exception that skips commit()) never
+/// leaves a partial file under the final name: the destructor removes the temporary
+/// file of an uncommitted writer. Text is gathered in a buffer of about 1 MiB and
+/// written in blocks, so a file of any size needs constant memory. A symbolic link is
+/// followed (its target is replaced, the link stays); an existing target must be a
+/// regular file (a directory, device, FIFO or socket is refused before anything is
+/// written, see checkOutputFile()) and keeps its permission bits.
+class AtomicFileWriter {
+public:
+  explicit AtomicFileWriter(const std::filesystem::path& path)
+      : target_(checkOutputFile(path)), name_(printable(path.string())) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    status_ = fs::status(target_, ec);
+    // A name of our own beside the target (same file system, so the rename is atomic),
+    // created exclusively ("x": fails if anything, even a link, already has that name),
+    // so that two writers never share it and a user's own file is never overwritten.
+    std::random_device entropy;
+    int error = 0;
+    for (int attempt = 0; attempt < 8 && file_ == nullptr; ++attempt) {
+      tmp_ = target_;
+      tmp_ += ".tmp-" + std::to_string(entropy());
+      errno = 0;
+      file_ = std::fopen(tmp_.string().c_str(), "wbx");
+      error = errno;
+      if (file_ == nullptr && error != EEXIST) break;
+    }
+    IMUJOINT_CHECK(file_ != nullptr, name_, ": cannot open for writing (through ", printable(tmp_.string()), ": ",
+                   std::generic_category().message(error), "); expected a writable path");
+    buffer_.reserve(kBlock + 4096);
+  }
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+  ~AtomicFileWriter() { discard(); }
+
+  /// The buffer to append text to; call flushIfFull() now and then.
+  std::string& buffer() { return buffer_; }
+  /// Writes the buffer out once it holds a block.
+  void flushIfFull() {
+    if (buffer_.size() >= kBlock) flush();
+  }
+  /// Appends `text` (a long text goes straight to the file, never copied).
+  void write(std::string_view text) {
+    if (text.size() < kBlock) {
+      buffer_ += text;
+      flushIfFull();
+      return;
+    }
+    flush();
+    put(text);
+  }
+  /// Writes what is left, closes the file and renames it into place. Throws
+  /// imujoint::Error (and removes the temporary file) on a write or rename error.
+  void commit() {
+    namespace fs = std::filesystem;
+    IMUJOINT_ASSERT(file_ != nullptr);
+    flush();
+    const bool closed = std::fclose(file_) == 0;
+    const int error = errno;
+    file_ = nullptr;
+    std::error_code ec;
+    if (!closed) {
+      fs::remove(tmp_, ec);
+      imujoint::detail::fail(name_, ": write error (", std::generic_category().message(error), ")");
+    }
+    if (fs::exists(status_)) fs::permissions(tmp_, status_.permissions(), fs::perm_options::replace, ec);  // best effort
+    fs::rename(tmp_, target_, ec);
+    if (ec) {
+      const std::string why = ec.message();
+      fs::remove(tmp_, ec);
+      imujoint::detail::fail(name_, ": cannot rename the temporary file into place (", why, ")");
+    }
+    tmp_.clear();
+  }
+
+private:
+  static constexpr std::size_t kBlock = std::size_t{1} << 20;
+  void flush() {
+    put(buffer_);
+    buffer_.clear();
+  }
+  void put(std::string_view text) {
+    IMUJOINT_ASSERT(file_ != nullptr);
+    if (text.empty()) return;
     errno = 0;
-    file = std::fopen(tmp.string().c_str(), "wbx");
-    error = errno;
-    if (file == nullptr && error != EEXIST) break;
+    if (std::fwrite(text.data(), 1, text.size(), file_) != text.size()) {
+      const int error = errno;
+      discard();
+      imujoint::detail::fail(name_, ": write error (", std::generic_category().message(error), ")");
+    }
   }
-  IMUJOINT_CHECK(file != nullptr, name, ": cannot open for writing (through ", printable(tmp.string()), ": ",
-                 std::generic_category().message(error), "); expected a writable path");
-  const bool written = std::fwrite(content.data(), 1, content.size(), file) == content.size();
-  error = errno;
-  const bool closed = std::fclose(file) == 0;
-  if (!closed && written) error = errno;
-  if (!written || !closed) {
-    fs::remove(tmp, ec);
-    imujoint::detail::fail(name, ": write error (", std::generic_category().message(error), ")");
+  void discard() noexcept {
+    if (file_ != nullptr) std::fclose(file_);
+    file_ = nullptr;
+    if (!tmp_.empty()) {
+      std::error_code ec;
+      std::filesystem::remove(tmp_, ec);
+      tmp_.clear();
+    }
   }
-  if (exists) fs::permissions(tmp, st.permissions(), fs::perm_options::replace, ec);  // best effort
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    const std::string why = ec.message();
-    fs::remove(tmp, ec);
-    imujoint::detail::fail(name, ": cannot rename the temporary file into place (", why, ")");
-  }
+
+  std::filesystem::path target_, tmp_;
+  std::string name_;
+  std::filesystem::file_status status_;
+  std::FILE* file_ = nullptr;
+  std::string buffer_;
+};
+
+/// Writes `content` to `path` through AtomicFileWriter: a temporary file in the same
+/// directory and a rename, so a failure never leaves a partial file under the final name.
+inline void writeFileAtomically(const std::filesystem::path& path, std::string_view content) {
+  AtomicFileWriter file(path);
+  file.write(content);
+  file.commit();
 }
 
 /// Iterates over the lines of a text (LF or CRLF), giving 1-based line numbers.

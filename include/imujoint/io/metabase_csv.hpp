@@ -120,40 +120,68 @@ inline std::string metabaseHeader(MetabaseQuantity q, int utcOffsetMinutes,
          unit + "),y-axis (" + unit + "),z-axis (" + unit + ")";
 }
 
-/// The text of a MetaBase CSV (values rounded to 3 decimals, the export's resolution).
-/// Throws imujoint::Error for mismatched sizes, non-finite values, epochs going
-/// backwards or outside 1970..9999, or a UTC offset beyond ±23:59; `name` goes into errors.
-inline std::string metabaseCsvText(const MetabaseStream& s, const std::string& name = "MetaBase stream") {
-  const std::string file = csvtext::printable(name);
-  const std::size_t n = s.epochMs.size();
-  IMUJOINT_CHECK(static_cast<std::size_t>(s.values.rows()) == n, file, ": ", n, " epochs but ",
-                 s.values.rows(), " value rows; expected one row per epoch");
-  IMUJOINT_CHECK(std::abs(s.utcOffsetMinutes) <= kMetabaseMaxOffsetMinutes, file, ": UTC offset ",
-                 s.utcOffsetMinutes, " min; expected at most ±", kMetabaseMaxOffsetMinutes);
-  for (std::size_t k = 0; k < n; ++k) {
-    IMUJOINT_CHECK(s.epochMs[k] >= 0 && s.epochMs[k] <= kMetabaseMaxEpochMs, file, ": epoch ", s.epochMs[k],
-                   " ms at sample ", k, "; expected 0..", kMetabaseMaxEpochMs, " (1970 to 9999)");
-    IMUJOINT_CHECK(k == 0 || s.epochMs[k] >= s.epochMs[k - 1], file, ": epoch goes backwards at sample ", k,
-                   "; expected non-decreasing epochs");
-    IMUJOINT_CHECK(s.values.row(static_cast<Eigen::Index>(k)).allFinite(), file,
-                   ": non-finite value at sample ", k, "; expected finite numbers");
+/// MetaBase rows checked and formatted one at a time (values rounded to 3 decimals,
+/// the export's resolution): the one place the row format and its checks live, for
+/// metabaseCsvText() and for MetabaseCsvWriter. Throws imujoint::Error for a UTC offset
+/// beyond ±23:59 (at construction), and for non-finite values or epochs going
+/// backwards or outside 1970..9999, naming `name` and the sample index.
+class MetabaseRowFormat {
+public:
+  MetabaseRowFormat(MetabaseQuantity quantity, int utcOffsetMinutes, MetabaseUnits units, const std::string& name)
+      : quantity_(quantity), units_(units), offset_(utcOffsetMinutes), file_(csvtext::printable(name)) {
+    IMUJOINT_CHECK(std::abs(utcOffsetMinutes) <= kMetabaseMaxOffsetMinutes, file_, ": UTC offset ", utcOffsetMinutes,
+                   " min; expected at most ±", kMetabaseMaxOffsetMinutes);
   }
-  std::string out;
-  out.reserve(64 + n * 72);
-  out += metabaseHeader(s.quantity, s.utcOffsetMinutes, s.units);
-  out += '\n';
-  for (std::size_t k = 0; k < n; ++k) {
-    const auto row = static_cast<Eigen::Index>(k);
-    csvtext::appendInt(out, s.epochMs[k]);
+
+  /// The header line, with its newline.
+  std::string header() const { return metabaseHeader(quantity_, offset_, units_) + '\n'; }
+
+  /// Appends sample number count() (epoch in ms, values x, y, z) as one line to `out`.
+  void append(std::string& out, std::int64_t epochMs, double x, double y, double z) {
+    IMUJOINT_CHECK(epochMs >= 0 && epochMs <= kMetabaseMaxEpochMs, file_, ": epoch ", epochMs, " ms at sample ", count_,
+                   "; expected 0..", kMetabaseMaxEpochMs, " (1970 to 9999)");
+    IMUJOINT_CHECK(count_ == 0 || epochMs >= previous_, file_, ": epoch goes backwards at sample ", count_,
+                   "; expected non-decreasing epochs");
+    IMUJOINT_CHECK(std::isfinite(x) && std::isfinite(y) && std::isfinite(z), file_, ": non-finite value at sample ",
+                   count_, "; expected finite numbers");
+    if (count_ == 0) first_ = epochMs;
+    previous_ = epochMs;
+    ++count_;
+    csvtext::appendInt(out, epochMs);
     out += ',';
-    csvtext::appendLocalTimestamp(out, s.epochMs[k], s.utcOffsetMinutes);
+    csvtext::appendLocalTimestamp(out, epochMs, offset_);
     out += ',';
-    csvtext::appendFixed(out, static_cast<double>(s.epochMs[k] - s.epochMs[0]) / 1000.0, 3);
-    for (int i = 0; i < 3; ++i) {
+    csvtext::appendFixed(out, static_cast<double>(epochMs - first_) / 1000.0, 3);
+    for (const double v : {x, y, z}) {
       out += ',';
-      csvtext::appendFixed(out, s.values(row, i), 3);
+      csvtext::appendFixed(out, v, 3);
     }
     out += '\n';
+  }
+
+  std::size_t count() const { return count_; }
+
+private:
+  MetabaseQuantity quantity_;
+  MetabaseUnits units_;
+  int offset_;
+  std::string file_;
+  std::size_t count_ = 0;
+  std::int64_t first_ = 0, previous_ = 0;
+};
+
+/// The text of a MetaBase CSV (MetabaseRowFormat). Throws imujoint::Error for
+/// mismatched sizes and everything MetabaseRowFormat refuses; `name` goes into errors.
+inline std::string metabaseCsvText(const MetabaseStream& s, const std::string& name = "MetaBase stream") {
+  const std::size_t n = s.epochMs.size();
+  IMUJOINT_CHECK(static_cast<std::size_t>(s.values.rows()) == n, csvtext::printable(name), ": ", n, " epochs but ",
+                 s.values.rows(), " value rows; expected one row per epoch");
+  MetabaseRowFormat format(s.quantity, s.utcOffsetMinutes, s.units, name);
+  std::string out = format.header();
+  out.reserve(64 + n * 72);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto row = static_cast<Eigen::Index>(k);
+    format.append(out, s.epochMs[k], s.values(row, 0), s.values(row, 1), s.values(row, 2));
   }
   return out;
 }
@@ -163,6 +191,31 @@ inline std::string metabaseCsvText(const MetabaseStream& s, const std::string& n
 inline void writeMetabaseCsv(const std::filesystem::path& path, const MetabaseStream& s) {
   csvtext::writeFileAtomically(path, metabaseCsvText(s, path.string()));
 }
+
+/// A MetaBase CSV written one sample at a time in constant memory, byte for byte the
+/// file writeMetabaseCsv() writes for the same samples. Nothing appears under `path`
+/// until commit(); a refused sample (MetabaseRowFormat) throws and, once the writer is
+/// destroyed, leaves no file behind.
+class MetabaseCsvWriter {
+public:
+  MetabaseCsvWriter(const std::filesystem::path& path, MetabaseQuantity quantity, int utcOffsetMinutes,
+                    MetabaseUnits units = MetabaseUnits::Native)
+      : format_(quantity, utcOffsetMinutes, units, path.string()), file_(path) {
+    file_.write(format_.header());
+  }
+  /// One sample: epoch (ms since 1970, UTC) and the three axes in the file's units.
+  void add(std::int64_t epochMs, double x, double y, double z) {
+    format_.append(file_.buffer(), epochMs, x, y, z);
+    file_.flushIfFull();
+  }
+  std::size_t size() const { return format_.count(); }
+  /// Renames the finished file into place.
+  void commit() { file_.commit(); }
+
+private:
+  MetabaseRowFormat format_;
+  csvtext::AtomicFileWriter file_;
+};
 
 /// Parses the text of a MetaBase CSV; `file` (its name) goes into the errors. Blank
 /// lines are skipped; any other malformed line throws imujoint::Error naming the file

@@ -39,35 +39,39 @@ inline std::string referenceHeader() {
   return h;
 }
 
-/// The text of reference.csv (time 6 decimals, matrix entries 9, pedal 6; `nan` for
-/// occluded). Throws imujoint::Error for mismatched sizes or times that are not finite
-/// and strictly increasing once written (so readReferenceCsv() reads back every table
-/// this writes); `name` goes into the errors.
-inline std::string referenceCsvText(const ReferenceTable& t, const std::string& name = "reference table") {
-  const std::string file = csvtext::printable(name);
-  const std::size_t n = t.time.size();
-  IMUJOINT_CHECK(t.thigh.size() == n && t.shank.size() == n && static_cast<std::size_t>(t.pedal.rows()) == n,
-                 file, ": ", n, " times but ", t.thigh.size(), " thigh, ", t.shank.size(), " shank and ",
-                 t.pedal.rows(), " pedal rows; expected one of each per frame");
-  for (std::size_t k = 0; k < n; ++k)
-    IMUJOINT_CHECK(std::isfinite(t.time[k]) && (k == 0 || t.time[k] > t.time[k - 1]), file,
-                   ": time ", csvtext::numberText(t.time[k]), " at frame ", k, "; expected finite, strictly increasing times");
-  std::string out;
-  out.reserve(256 + n * 240);
-  out += referenceHeader();
-  out += '\n';
-  double previous = 0.0;
-  for (std::size_t k = 0; k < n; ++k) {
+/// reference.csv rows checked and formatted one at a time (time 6 decimals, matrix
+/// entries 9, pedal 6; `nan` for occluded): the one place the row format and its
+/// checks live, for referenceCsvText() and ReferenceCsvWriter. Throws imujoint::Error,
+/// naming `name` and the frame, for times that are not finite and strictly increasing
+/// once written (so readReferenceCsv() reads back every table this writes).
+class ReferenceRowFormat {
+public:
+  explicit ReferenceRowFormat(const std::string& name) : file_(csvtext::printable(name)) {}
+
+  /// The header line, with its newline.
+  static std::string header() { return referenceHeader() + '\n'; }
+
+  /// Appends frame number count() as one line to `out`.
+  void append(std::string& out, double time, const Mat3<double>& thigh, const Mat3<double>& shank,
+              const Vec3<double>& pedal) {
+    const std::size_t k = count_;
+    IMUJOINT_CHECK(std::isfinite(time) && (k == 0 || time > previousGiven_), file_, ": time ",
+                   csvtext::numberText(time), " at frame ", k, "; expected finite, strictly increasing times");
     const std::size_t at = out.size();
-    csvtext::appendFixed(out, t.time[k], 6);
+    csvtext::appendFixed(out, time, 6);
     // The reader needs strictly increasing times as written (6 decimals), not only as given.
     double written = 0.0;
     csvtext::parseDouble(std::string_view(out).substr(at), written);
-    IMUJOINT_CHECK(k == 0 || written > previous, file, ": time ", csvtext::numberText(t.time[k]), " at frame ", k,
-                   " is written as ", out.substr(at), ", not after the previous frame's; expected times at least "
-                   "1e-6 s apart");
-    previous = written;
-    for (const Mat3<double>* m : {&t.thigh[k], &t.shank[k]})
+    if (!(k == 0 || written > previousWritten_)) {
+      const std::string shown = out.substr(at);
+      out.resize(at);
+      imujoint::detail::fail(file_, ": time ", csvtext::numberText(time), " at frame ", k, " is written as ", shown,
+                             ", not after the previous frame's; expected times at least 1e-6 s apart");
+    }
+    previousGiven_ = time;
+    previousWritten_ = written;
+    ++count_;
+    for (const Mat3<double>* m : {&thigh, &shank})
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) {
           out += ',';
@@ -75,10 +79,31 @@ inline std::string referenceCsvText(const ReferenceTable& t, const std::string& 
         }
     for (int i = 0; i < 3; ++i) {
       out += ',';
-      csvtext::appendFixed(out, t.pedal(static_cast<Eigen::Index>(k), i), 6);
+      csvtext::appendFixed(out, pedal[i], 6);
     }
     out += '\n';
   }
+
+  std::size_t count() const { return count_; }
+
+private:
+  std::string file_;
+  std::size_t count_ = 0;
+  double previousGiven_ = 0.0, previousWritten_ = 0.0;
+};
+
+/// The text of reference.csv (ReferenceRowFormat). Throws imujoint::Error for
+/// mismatched sizes and every time ReferenceRowFormat refuses; `name` goes into the errors.
+inline std::string referenceCsvText(const ReferenceTable& t, const std::string& name = "reference table") {
+  const std::size_t n = t.time.size();
+  IMUJOINT_CHECK(t.thigh.size() == n && t.shank.size() == n && static_cast<std::size_t>(t.pedal.rows()) == n,
+                 csvtext::printable(name), ": ", n, " times but ", t.thigh.size(), " thigh, ", t.shank.size(),
+                 " shank and ", t.pedal.rows(), " pedal rows; expected one of each per frame");
+  ReferenceRowFormat format(name);
+  std::string out = ReferenceRowFormat::header();
+  out.reserve(256 + n * 240);
+  for (std::size_t k = 0; k < n; ++k)
+    format.append(out, t.time[k], t.thigh[k], t.shank[k], t.pedal.row(static_cast<Eigen::Index>(k)).transpose());
   return out;
 }
 
@@ -87,6 +112,28 @@ inline std::string referenceCsvText(const ReferenceTable& t, const std::string& 
 inline void writeReferenceCsv(const std::filesystem::path& path, const ReferenceTable& t) {
   csvtext::writeFileAtomically(path, referenceCsvText(t, path.string()));
 }
+
+/// reference.csv written one frame at a time in constant memory, byte for byte the
+/// file writeReferenceCsv() writes for the same frames. Nothing appears under `path`
+/// until commit(); a refused frame throws and, once the writer is destroyed, leaves
+/// no file behind.
+class ReferenceCsvWriter {
+public:
+  explicit ReferenceCsvWriter(const std::filesystem::path& path) : format_(path.string()), file_(path) {
+    file_.write(ReferenceRowFormat::header());
+  }
+  /// One frame: optical clock time (s), rigid-body rotations (body → lab; NaN = occluded), pedal (m).
+  void add(double time, const Mat3<double>& thigh, const Mat3<double>& shank, const Vec3<double>& pedal) {
+    format_.append(file_.buffer(), time, thigh, shank, pedal);
+    file_.flushIfFull();
+  }
+  std::size_t size() const { return format_.count(); }
+  void commit() { file_.commit(); }
+
+private:
+  ReferenceRowFormat format_;
+  csvtext::AtomicFileWriter file_;
+};
 
 /// Parses the text of reference.csv; the header must name the 22 columns in order.
 /// Errors name `file`, the line and the column, with the offending field escaped.

@@ -58,6 +58,17 @@ public:
     hasSpare_ = true;
     return r * std::cos(phi);
   }
+  /// Advances the source exactly as `count` calls of normal() would, without computing
+  /// them (a pair costs two engine outputs): so a later part of a stream can be drawn
+  /// before an earlier one, as the optical gaps are (sim/optical_model.hpp).
+  void skipNormals(std::uint64_t count) {
+    if (count > 0 && hasSpare_) {
+      hasSpare_ = false;
+      --count;
+    }
+    engine_.discard(2 * (count / 2));
+    if (count % 2 == 1) normal();  // draws the last pair and keeps its spare, as normal() would
+  }
   /// Three independent standard normals.
   Vec3<double> normal3() {
     const double a = normal();

@@ -67,19 +67,33 @@ inline SensorState trialSensor(const LegModel& leg, const CrankMotion& crank, co
 /// Alignment recording: held orientations joined by minimum-jerk turns about a fixed
 /// body axis, R(t) = R_a·exp(s(t)·v) with v = log(R_aᵀR_b), so ω_body = ṡ·v exactly.
 
-/// Sample epochs of one stream: a random start delay, then jittered integer intervals.
-inline void sampleTimes(const ClockParams& c, std::int64_t epoch0, double duration, Random& rng, ImuStream& s) {
-  std::int64_t offset = rng.uniformInt(0, c.startDelayMaxMs);
-  const auto endMs = static_cast<std::int64_t>(std::floor(duration * 1000.0));
-  const auto expected = static_cast<std::size_t>(duration * 1000.0 / (0.5 * (c.intervalMinMs + c.intervalMaxMs))) + 16;
-  s.epochMs.reserve(expected);
-  s.time.reserve(expected);
-  while (offset <= endMs) {
-    s.epochMs.push_back(epoch0 + offset);
-    s.time.push_back(static_cast<double>(offset) / 1000.0);
-    offset += rng.uniformInt(c.intervalMinMs, c.intervalMaxMs);
+/// Sample epochs of one stream, one at a time: a random start delay, then jittered
+/// integer intervals, up to the recording's duration.
+class SampleClock {
+public:
+  SampleClock(const ClockParams& c, std::int64_t epoch0, double duration, Random& rng)
+      : clock_(c), rng_(rng), epoch0_(epoch0), endMs_(static_cast<std::int64_t>(std::floor(duration * 1000.0))),
+        offset_(rng.uniformInt(0, c.startDelayMaxMs)) {}
+
+  /// The next sample's epoch (ms) and true time (s); false after the last one.
+  bool next(std::int64_t& epochMs, double& time) {
+    if (offset_ > endMs_) return false;
+    epochMs = epoch0_ + offset_;
+    time = static_cast<double>(offset_) / 1000.0;
+    offset_ += rng_.uniformInt(clock_.intervalMinMs, clock_.intervalMaxMs);
+    return true;
   }
-}
+
+  /// About how many samples the stream holds (for reserving).
+  static std::size_t expectedCount(const ClockParams& c, double duration) {
+    return static_cast<std::size_t>(duration * 1000.0 / (0.5 * (c.intervalMinMs + c.intervalMaxMs))) + 16;
+  }
+
+private:
+  const ClockParams& clock_;
+  Random& rng_;
+  std::int64_t epoch0_, endMs_, offset_;
+};
 
 /// Constant errors of one IMU (same device in the trial and the alignment recording).
 struct ImuConstants {
@@ -101,7 +115,7 @@ inline double quantise(double v, double lsb, double range) {
   return std::clamp(v, -range, range);
 }
 
-/// Fill one stream's values (and true orientations) from a motion source.
+/// One stream's values, one sample at a time, from a motion source.
 /// A sample is the mean of the sensed quantity over the interval that ends at its
 /// time stamp, as a MEMS sensor's decimation filter delivers it (Simpson's rule over
 /// the interval, in the body frame; the first sample is the value at its instant).
@@ -109,37 +123,52 @@ inline double quantise(double v, double lsb, double range) {
 /// gyro: (1+s)∘ω̄ + bias(t) + noise, the bias starting at the offset and walking;
 /// acc: (1+s)∘f̄ + offset + noise; both quantised in the sensor's units.
 template <class Motion>
-void fillStream(const Motion& motion, bool gyro, const ImuParams& p, const ImuConstants& c, Random& noise,
-                ImuStream& s, Vec3<double>* biasEnd) {
-  const std::size_t n = s.time.size();
-  s.values.resize(static_cast<Eigen::Index>(n), 3);
-  s.orientation.resize(n);
-  Vec3<double> bias = c.gyroOffset;
-  const double rw = p.gyro.biasRandomWalk * kRadPerDeg, gn = p.gyro.noise * kRadPerDeg, an = p.acc.noise * kGravity;
-  auto sensed = [gyro](const SensorState& st) { return gyro ? st.omega : st.specificForce; };
-  Vec3<double> previous = Vec3<double>::Zero();  // the sensed quantity at the previous time stamp
-  for (std::size_t k = 0; k < n; ++k) {
-    const SensorState st = motion(s.time[k]);
-    s.orientation[k] = Quat<double>(st.orientation);
+class StreamSynthesizer {
+public:
+  StreamSynthesizer(const Motion& motion, bool gyro, const ImuParams& p, const ImuConstants& c, Random& noise)
+      : motion_(motion), gyro_(gyro), p_(p), c_(c), noise_(noise), bias_(c.gyroOffset),
+        rw_(p.gyro.biasRandomWalk * kRadPerDeg), gn_(p.gyro.noise * kRadPerDeg), an_(p.acc.noise * kGravity) {}
+
+  /// The sample at true time `time` (after the previous one): value (m/s² or rad/s,
+  /// every error applied) and true orientation (IMU → lab).
+  void next(double time, Vec3<double>& value, Quat<double>& orientation) {
+    const SensorState st = motion_(time);
+    orientation = Quat<double>(st.orientation);
     const Vec3<double> now = sensed(st);
     const Vec3<double> mean =
-        k == 0 ? now : Vec3<double>((previous + 4.0 * sensed(motion(0.5 * (s.time[k - 1] + s.time[k]))) + now) / 6.0);
-    previous = now;
-    const auto row = static_cast<Eigen::Index>(k);
-    if (gyro) {
-      if (k > 0 && rw > 0.0) bias += noise.normal3() * (rw * std::sqrt(s.time[k] - s.time[k - 1]));
-      Vec3<double> m = c.gyroScale.cwiseProduct(mean) + bias;
-      if (gn > 0.0) m += noise.normal3() * gn;
-      for (int i = 0; i < 3; ++i)
-        s.values(row, i) = quantise(m[i] * kDegPerRad, p.gyro.lsb, p.gyro.range) * kRadPerDeg;
+        first_ ? now : Vec3<double>((previous_ + 4.0 * sensed(motion_(0.5 * (previousTime_ + time))) + now) / 6.0);
+    if (gyro_) {
+      if (!first_ && rw_ > 0.0) bias_ += noise_.normal3() * (rw_ * std::sqrt(time - previousTime_));
+      Vec3<double> m = c_.gyroScale.cwiseProduct(mean) + bias_;
+      if (gn_ > 0.0) m += noise_.normal3() * gn_;
+      for (int i = 0; i < 3; ++i) value[i] = quantise(m[i] * kDegPerRad, p_.gyro.lsb, p_.gyro.range) * kRadPerDeg;
     } else {
-      Vec3<double> m = c.accScale.cwiseProduct(mean) + c.accOffset;
-      if (an > 0.0) m += noise.normal3() * an;
-      for (int i = 0; i < 3; ++i) s.values(row, i) = quantise(m[i] / kGravity, p.acc.lsb, p.acc.range) * kGravity;
+      Vec3<double> m = c_.accScale.cwiseProduct(mean) + c_.accOffset;
+      if (an_ > 0.0) m += noise_.normal3() * an_;
+      for (int i = 0; i < 3; ++i) value[i] = quantise(m[i] / kGravity, p_.acc.lsb, p_.acc.range) * kGravity;
     }
+    previous_ = now;
+    previousTime_ = time;
+    first_ = false;
   }
-  if (biasEnd != nullptr) *biasEnd = bias;
-}
+
+  /// [rad/s] the gyro bias after the last sample.
+  const Vec3<double>& bias() const { return bias_; }
+
+private:
+  Vec3<double> sensed(const SensorState& st) const { return gyro_ ? st.omega : st.specificForce; }
+
+  const Motion& motion_;
+  bool gyro_;
+  const ImuParams& p_;
+  const ImuConstants& c_;
+  Random& noise_;
+  Vec3<double> bias_;
+  double rw_, gn_, an_;
+  Vec3<double> previous_ = Vec3<double>::Zero();  // the sensed quantity at the previous time stamp
+  double previousTime_ = 0.0;
+  bool first_ = true;
+};
 
 }  // namespace detail
 }  // namespace imujoint::sim

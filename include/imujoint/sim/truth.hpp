@@ -73,6 +73,34 @@ inline void cycleTruth(const LegModel& leg, const CrankMotion& crank, const Sess
   truth.cadenceMeanRpm = count > 0 ? sum / count : 0.0;
 }
 
+/// The truth at one instant of the trial.
+struct TruthSample {
+  double kneeDeg, kneeImuDeg, crankDeg, cadenceRpm;
+  Quat<double> thigh, shank;  ///< segment orientations, body → lab
+};
+
+inline TruthSample truthAt(const LegModel& leg, const CrankMotion& crank, double t, const Mat3<double>& thighMount,
+                           const Mat3<double>& shankMount) {
+  const CrankMotion::State st = crank.at(t);
+  const LegPose p = leg.pose(st.angle);
+  return {LegModel::kneeAngle(p) * kDegPerRad, imuKneeDeg(p, thighMount, shankMount), wrap360(st.angle * kDegPerRad),
+          st.rate * 60.0 / (2.0 * kPi), Quat<double>(p.thigh), Quat<double>(p.shank)};
+}
+
+/// The cycle index at increasing times: −1 before the first knee-angle peak, k from peak k on.
+class CycleCounter {
+public:
+  explicit CycleCounter(const std::vector<double>& cycleStarts) : starts_(cycleStarts) {}
+  int at(double t) {
+    while (next_ < starts_.size() && starts_[next_] <= t) ++next_;
+    return static_cast<int>(next_) - 1;
+  }
+
+private:
+  const std::vector<double>& starts_;
+  std::size_t next_ = 0;
+};
+
 /// The truth on one stream's sample times (the thigh gyro's): knee angles,
 /// crank angle, cadence, cycle index and segment orientations.
 inline TruthSeries truthSeries(const LegModel& leg, const CrankMotion& crank, const ImuStream& g,
@@ -89,18 +117,16 @@ inline TruthSeries truthSeries(const LegModel& leg, const CrankMotion& crank, co
   s.cycle.resize(n);
   s.thigh.resize(n);
   s.shank.resize(n);
-  std::size_t next = 0;
+  CycleCounter cycles(cycleStarts);
   for (std::size_t k = 0; k < n; ++k) {
-    const CrankMotion::State st = crank.at(g.time[k]);
-    const LegPose p = leg.pose(st.angle);
-    s.kneeDeg[k] = LegModel::kneeAngle(p) * kDegPerRad;
-    s.kneeImuDeg[k] = imuKneeDeg(p, thighMount, shankMount);
-    s.crankDeg[k] = wrap360(st.angle * kDegPerRad);
-    s.cadenceRpm[k] = st.rate * 60.0 / (2.0 * kPi);
-    while (next < cycleStarts.size() && cycleStarts[next] <= g.time[k]) ++next;
-    s.cycle[k] = static_cast<int>(next) - 1;
-    s.thigh[k] = Quat<double>(p.thigh);
-    s.shank[k] = Quat<double>(p.shank);
+    const TruthSample t = truthAt(leg, crank, g.time[k], thighMount, shankMount);
+    s.kneeDeg[k] = t.kneeDeg;
+    s.kneeImuDeg[k] = t.kneeImuDeg;
+    s.crankDeg[k] = t.crankDeg;
+    s.cadenceRpm[k] = t.cadenceRpm;
+    s.cycle[k] = cycles.at(g.time[k]);
+    s.thigh[k] = t.thigh;
+    s.shank[k] = t.shank;
   }
   return s;
 }
