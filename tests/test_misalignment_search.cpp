@@ -625,3 +625,75 @@ TEST_CASE_TEMPLATE("findHeldStates in float agrees with double to the float inte
   const MisalignmentResult<S> r = MisalignmentSearch<S>().closedForm(hs.imu, hs.optical);
   CHECK(distanceDeg(Mat3<double>(r.rotation.template cast<double>()), s.truth.thigh.misalignment) <= 0.01);
 }
+
+TEST_CASE("findHeldStates with stillWindows: the gyro inside a hold's window does not move its state; the optical spread is the frames' noise") {
+  sim::SessionParams p = shortSession();
+  const sim::Session s = sim::simulate(p, 4);
+  const sim::Recording& al = s.alignment;
+  const std::vector<double> tg = imuSeconds(al.thigh.gyro, al.startEpochMs);
+  const std::vector<double> to = opticalSeconds(al.reference, p.optical.alignmentDelaySeconds);
+  const HeldStates<double> base = findHeldStates(tg, al.thigh.gyro.values, to, al.reference.thigh);
+  // Replace the gyro inside every averaging window by other noise of the same size around the same mean:
+  // the windows and the holds' offsets stay, the held states must not move at all. (A sample is the mean
+  // rate over the interval ending at it, so the window's first sample, whose interval starts before the
+  // window, is kept.)
+  Samples3<double> other = al.thigh.gyro.values;
+  std::mt19937 rng(9);
+  std::normal_distribution<double> noise(0.0, p.thigh.gyro.noise * kRadPerDeg);
+  for (std::size_t h = 0; h < base.holds.first.size(); ++h) {
+    std::size_t count = 0;
+    const Eigen::Vector3d mean = detail::holdGyroMean(tg, al.thigh.gyro.values, base.holds, h, count);
+    std::vector<Eigen::Index> rows;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (std::size_t k = 1; k < tg.size(); ++k)
+      if (tg[k - 1] >= base.holds.start[h] && tg[k] <= base.holds.end[h]) {
+        const auto r = static_cast<Eigen::Index>(k);
+        other.row(r) << noise(rng), noise(rng), noise(rng);
+        sum += other.row(r).transpose();
+        rows.push_back(r);
+      }
+    // keep the window's mean (the hold's offset): the kept first sample and the new ones sum to count·mean
+    const Eigen::Vector3d kept = mean * double(count) - sum;
+    Eigen::Vector3d first = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < tg.size(); ++k)
+      if (tg[k] >= base.holds.start[h] && tg[k] <= base.holds.end[h]) {
+        first = al.thigh.gyro.values.row(static_cast<Eigen::Index>(k)).transpose();
+        break;
+      }
+    REQUIRE(rows.size() + 1 == count);
+    const Eigen::Vector3d shift = (kept - first) / double(rows.size());
+    for (const Eigen::Index r : rows) other.row(r) += shift.transpose();
+    CHECK(rows.size() > 300);
+  }
+  const HeldStates<double> moved = findHeldStates(tg, other, to, al.reference.thigh);
+  REQUIRE(moved.imu.size() == base.imu.size());
+  for (std::size_t k = 0; k < base.imu.size(); ++k) CHECK(distanceDeg(moved.imu[k], base.imu[k]) <= 1e-9);
+  // Integrating through the windows (stillWindows = false) does see the new noise.
+  HeldStateParams integrate;
+  integrate.stillWindows = false;
+  const HeldStates<double> a = findHeldStates(tg, al.thigh.gyro.values, to, al.reference.thigh, integrate);
+  const HeldStates<double> b = findHeldStates(tg, other, to, al.reference.thigh, integrate);
+  double largest = 0.0;
+  for (std::size_t k = 0; k < a.imu.size(); ++k) largest = std::max(largest, distanceDeg(a.imu[k], b.imu[k]));
+  CHECK(largest > 1e-4);
+  // The optical spread: the simulator's per-axis frame noise (0.1° SD), estimated from ~400 frames per hold.
+  REQUIRE(base.opticalSpread.size() == base.holds.first.size());
+  for (std::size_t h = 0; h < base.opticalSpread.size(); ++h) {
+    CAPTURE(h);
+    CHECK(base.opticalSpread[h] * kDegPerRad == doctest::Approx(p.optical.orientationNoiseDeg).epsilon(0.15));
+  }
+}
+
+TEST_CASE("closedForm on the steps from hold to hold finds the same M as on the states from state 0, noise-free") {
+  std::mt19937 rng(12);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Matrix3d m = randomRotation<double>(rng, 0.5, 5.0);
+    std::vector<Mat3<double>> a, b;
+    makeStates<double>(m, randomStates(rng, 3), a, b);
+    const MisalignmentSearchd ms;
+    const Eigen::Matrix3d fromFirst = ms.closedForm(a, b).rotation;
+    const Eigen::Matrix3d steps = ms.closedForm(detail::consecutiveSteps(a), detail::consecutiveSteps(b)).rotation;
+    CHECK(distanceDeg(fromFirst, m) <= 1e-9);
+    CHECK(distanceDeg(steps, m) <= 1e-9);
+  }
+}

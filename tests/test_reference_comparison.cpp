@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <utility>
 
 #include "support.hpp"
 
@@ -154,11 +155,16 @@ TEST_CASE("without a reference: cycles and cadence from the robust IMU angle") {
 
 namespace {
 
-double misalignmentErrorDeg(const sim::SessionParams& p, std::uint64_t seed, bool bruteForce = false) {
-  const sim::Session s = sim::simulate(p, seed);
+/// Each body's misalignment error against the simulator's truth (deg) and the estimate's own predicted RMS.
+struct MisalignmentCheck {
+  double thigh, shank, thighPredicted, shankPredicted;
+  double worst() const { return std::max(thigh, shank); }
+};
+
+MisalignmentCheck checkMisalignment(const sim::SessionParams& p, std::uint64_t seed, bool bruteForce = false) {
   const auto dir = std::filesystem::temp_directory_path() / ("imujoint_align_" + std::to_string(seed));
   std::filesystem::remove_all(dir);
-  sim::writeSession(s, dir.string());
+  const sim::SessionSummary s = sim::writeSimulatedSession(p, seed, dir);
   const io::SyncedRecording imu = io::readSynchronisedSession(dir / "alignment");
   const io::ReferenceTable ref = io::fillReferenceGaps(io::readReferenceCsv(dir / "alignment" / "reference.csv")).table;
   std::filesystem::remove_all(dir);
@@ -167,7 +173,11 @@ double misalignmentErrorDeg(const sim::SessionParams& p, std::uint64_t seed, boo
   const AlignmentEstimate e = estimateMisalignment(imu, ref, ap);
   const double thigh = rotationAngle(Mat3<double>(e.thigh.rotation.transpose() * s.truth.thigh.misalignment));
   const double shank = rotationAngle(Mat3<double>(e.shank.rotation.transpose() * s.truth.shank.misalignment));
-  return std::max(thigh, shank) * kDegPerRad;
+  return {thigh * kDegPerRad, shank * kDegPerRad, e.thighUncertaintyDeg, e.shankUncertaintyDeg};
+}
+
+double misalignmentErrorDeg(const sim::SessionParams& p, std::uint64_t seed, bool bruteForce = false) {
+  return checkMisalignment(p, seed, bruteForce).worst();
 }
 
 }  // namespace
@@ -194,4 +204,30 @@ TEST_CASE("alignment recording: the simulated misalignment is recovered from the
   MESSAGE("without scale error and bias walk: ", ideal, " deg");
   CHECK(ideal <= 0.05);
   CHECK(misalignmentErrorDeg(p, 33, true) <= 0.05 + 0.05);  // the grid adds at most its 0.05 deg step
+}
+
+TEST_CASE("alignment recording: each misalignment error is what the estimate's own predicted uncertainty says") {
+  // The prediction comes from the noise measured in the recording (gyro spread in the holds, optical
+  // spread, integration times), not from the truth; the truth only checks it. For a rotation error whose
+  // RMS is the prediction, an error beyond 3 predictions is a < 0.3 % event even along a single axis, and
+  // the mean of (error/prediction)² over the bodies is 1 (its SD over 20 bodies about 0.2 when isotropic).
+  sim::SessionParams p;
+  p.protocol.pedallingMinutes = 0.2;
+  double ratioSquares = 0.0;
+  int bodies = 0;
+  for (std::uint64_t seed = 31; seed <= 40; ++seed) {
+    const MisalignmentCheck c = checkMisalignment(p, seed);
+    MESSAGE("seed ", seed, ": thigh ", c.thigh, " deg (predicted RMS ", c.thighPredicted, "), shank ", c.shank,
+            " deg (", c.shankPredicted, ")");
+    for (const auto& [error, predicted] : {std::pair{c.thigh, c.thighPredicted}, std::pair{c.shank, c.shankPredicted}}) {
+      REQUIRE(predicted > 0.0);
+      CHECK(error <= 3.0 * predicted);
+      ratioSquares += (error / predicted) * (error / predicted);
+      ++bodies;
+    }
+  }
+  const double calibration = ratioSquares / bodies;
+  MESSAGE("mean (error/predicted)^2 over ", bodies, " bodies: ", calibration);
+  CHECK(calibration >= 1.0 / 3.0);
+  CHECK(calibration <= 3.0);
 }

@@ -58,11 +58,14 @@ void addAlignCommand(CLI::App& app) {
       };
     const AlignmentEstimate e = estimateMisalignment(imu, io::fillReferenceGaps(io::readReferenceCsv(reference)).table, p);
     const char* method = o->bruteForce ? "brute-force" : "closed-form";
-    const nlohmann::json j{{"thigh", misalignmentJson(e.thigh, method)}, {"shank", misalignmentJson(e.shank, method)}};
+    const nlohmann::json j{{"thigh", misalignmentJson(e.thigh, method, e.thighUncertaintyDeg, e.thighGyroGain)},
+                           {"shank", misalignmentJson(e.shank, method, e.shankUncertaintyDeg, e.shankGyroGain)}};
     io::csvtext::writeFileAtomically(o->out, j.dump(2) + "\n");
     if (!o->quiet)
-      std::printf("misalignment: thigh %.3f deg, shank %.3f deg (%s; optical clock offset %.3f s) -> %s\n",
-                  e.thigh.angleDeg, e.shank.angleDeg, method, e.opticalOffsetSeconds, o->out.c_str());
+      std::printf("misalignment: thigh %.3f ± %.3f deg, shank %.3f ± %.3f deg (%s, ± the predicted RMS error; "
+                  "optical clock offset %.3f s) -> %s\n",
+                  e.thigh.angleDeg, e.thighUncertaintyDeg, e.shank.angleDeg, e.shankUncertaintyDeg, method,
+                  e.opticalOffsetSeconds, o->out.c_str());
   });
 }
 

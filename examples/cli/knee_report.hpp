@@ -54,10 +54,16 @@ struct Misalignments {
   std::string source = "none";
 };
 
-inline nlohmann::json misalignmentJson(const MisalignmentResult<double>& r, const char* method) {
+inline nlohmann::json misalignmentJson(const MisalignmentResult<double>& r, const char* method, double uncertaintyDeg,
+                                       const Vec3<double>& gyroGain) {
   nlohmann::json rot = nlohmann::json::array();
   for (int i = 0; i < 3; ++i) rot.push_back({r.rotation(i, 0), r.rotation(i, 1), r.rotation(i, 2)});
-  nlohmann::json j{{"rotation", rot}, {"angle_deg", r.angleDeg}, {"residual", r.residual}, {"method", method}};
+  nlohmann::json j{{"rotation", rot},
+                   {"angle_deg", r.angleDeg},
+                   {"residual", r.residual},
+                   {"method", method},
+                   {"uncertainty_deg", uncertaintyDeg},
+                   {"gyro_gain", {gyroGain.x(), gyroGain.y(), gyroGain.z()}}};
   if (!r.warning.empty()) j["warning"] = r.warning;
   return j;
 }

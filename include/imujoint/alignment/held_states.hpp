@@ -15,7 +15,8 @@
 /// 3. the IMU orientation R(t) is integrated from the first sample (R = I) by SORA per sample interval,
 ///    R_{k+1} = R_k·exp(ω̄·(t_{k+1} − t_k)), offset removed, with ω̄ = ω_{k+1}: a sample is the mean rate over the
 ///    interval that ends at its stamp, as a MEMS decimation filter delivers it (or, `trapezoid`, the mean of
-///    ω_k and ω_{k+1}, for samples that are instantaneous rates);
+///    ω_k and ω_{k+1}, for samples that are instantaneous rates); with `stillWindows`, intervals inside a
+///    hold's averaging window are held (the body is still there, the gyro reads offset and noise);
 /// 4. per hold, the chordal mean of R(t) over the window (sum projected onto SO(3)) and the chordal mean of the
 ///    optical frames inside the same window (occluded, non-finite frames skipped);
 /// 5. A[s] = R̄_0ᵀ·R̄_s, B[s] = Ō_0ᵀ·Ō_s for s = 1..S−1.
@@ -51,6 +52,14 @@ struct HeldStateParams {
   /// false: the step (t_k, t_{k+1}] turns by sample k+1, the mean rate over it (the sensor convention);
   /// true: by (ω_k + ω_{k+1})/2, for instantaneous rate samples. Default false.
   bool trapezoid = false;
+  /// Inside a hold's averaging window the body is held still: the gyro reads its offset (measured there)
+  /// and noise, so nothing is integrated there and the IMU orientation of the hold is the one the turn
+  /// before it ends in. Integrating through the windows only adds the gyro's angle random walk,
+  /// σ_ω·√(Δt·T) over T seconds of holds (0.07 °/s per 10 ms sample: 0.034° per axis over the 23 s between
+  /// state 0 and the last hold of the simulated protocol, against 0.021° over the 9 s of turns and
+  /// margins alone). A constant slow motion inside a window is taken for offset either way (the offset is
+  /// measured there). false: integrate every sample. Default true.
+  bool stillWindows = true;
   int expectedStates = 0;         ///< [1] holds expected, state 0 included; 0 = any number >= 3. Default 0.
   double rotationTolerance = 1e-3;  ///< [1] optical frames used must satisfy ‖OᵀO − I‖_F ≤ tol, det > 0. Default 1e-3.
 
@@ -87,6 +96,9 @@ struct HeldStates {
   std::vector<Mat3<Scalar>> optical;  ///< B[s], s = 1..S−1: O_0ᵀ·O_s (eq. 11)
   GyroHolds<Scalar> holds;            ///< where the S holds were found (state 0 first)
   std::vector<std::size_t> opticalFrames;  ///< [1] optical frames averaged in each of the S holds
+  /// [rad] per hold, the optical frames' spread about their mean (RMS per axis of log(Ō_sᵀ·O_f)): the
+  /// optical noise, so that the error of Ō_s is about opticalSpread[s]/√opticalFrames[s] per axis.
+  std::vector<Scalar> opticalSpread;
   Vec3<Scalar> gyroOffset = Vec3<Scalar>::Zero();  ///< [rad/s] subtracted before integrating (0 if not compensated)
   /// offsetPerHold: the offset measured in each hold (mean gyro over its window) at the window's middle
   /// time [s]; empty when gyroOffset is used throughout.
@@ -118,6 +130,16 @@ std::vector<Mat3<Scalar>> relativeToFirst(const std::vector<Mat3<Scalar>>& sums)
   std::vector<Mat3<Scalar>> out;
   const Mat3<Scalar> first = projectToRotation(sums[0]);
   for (std::size_t s = 1; s < sums.size(); ++s) out.push_back(first.transpose() * projectToRotation(sums[s]));
+  return out;
+}
+
+/// X[s−1]ᵀ·X[s] for s = 1..S−1 with X[0] = I (X[s] relative to state 0, as A and B): the rotation
+/// of each hold relative to the one before. M·B·Mᵀ = A carries over to these products.
+template <class Scalar>
+std::vector<Mat3<Scalar>> consecutiveSteps(const std::vector<Mat3<Scalar>>& fromFirst) {
+  std::vector<Mat3<Scalar>> out(fromFirst.size());
+  for (std::size_t s = 0; s < fromFirst.size(); ++s)
+    out[s] = s == 0 ? fromFirst[0] : Mat3<Scalar>(fromFirst[s - 1].transpose() * fromFirst[s]);
   return out;
 }
 
@@ -215,12 +237,13 @@ inline GyroHolds<typename Derived::Scalar> findGyroHolds(const std::vector<doubl
 namespace detail {
 
 /// The gyro integrated from the first sample (R = I) through every sample (step 3 of the header; rates
-/// multiplied per axis by `gain` after the offset is removed) and summed over each hold's window; `count`
-/// gets the samples per window. The caller projects the sums onto SO(3).
+/// multiplied per axis by `gain` after the offset is removed; with `stillWindows`, no interval inside a
+/// hold's window) and summed over each hold's window; `count` gets the samples per window. The caller
+/// projects the sums onto SO(3).
 template <class Derived, class Scalar = typename Derived::Scalar>
 std::vector<Mat3<Scalar>> heldImuMeans(const std::vector<double>& gyroTime, const Eigen::MatrixBase<Derived>& gyro,
-                                       const HeldStates<Scalar>& states, bool trapezoid, const Vec3<Scalar>& gain,
-                                       std::vector<std::size_t>& count) {
+                                       const HeldStates<Scalar>& states, bool trapezoid, bool stillWindows,
+                                       const Vec3<Scalar>& gain, std::vector<std::size_t>& count) {
   const GyroHolds<Scalar>& h = states.holds;
   const std::vector<double>& knots = states.offsetTimes;
   // the offset at time t: gyroOffset, or linear between the holds' measurements (constant outside them)
@@ -241,11 +264,12 @@ std::vector<Mat3<Scalar>> heldImuMeans(const std::vector<double>& gyroTime, cons
   std::size_t hold = 0;
   for (std::size_t k = 0; k < n; ++k) {
     while (hold < holds && gyroTime[k] > h.end[hold]) ++hold;
-    if (hold < holds && gyroTime[k] >= h.start[hold]) {
+    const bool inWindow = hold < holds && gyroTime[k] >= h.start[hold];
+    if (inWindow) {
       sum[hold] += q.toRotationMatrix();
       ++count[hold];
     }
-    if (k + 1 < n) {
+    if (k + 1 < n && !(stillWindows && inWindow && gyroTime[k + 1] <= h.end[hold])) {
       const auto row = static_cast<Eigen::Index>(k);
       Vec3<Scalar> w = gyro.row(row + 1).transpose();
       if (trapezoid) w = Scalar(0.5) * (w + Vec3<Scalar>(gyro.row(row).transpose()));
@@ -290,7 +314,8 @@ inline HeldStates<typename Derived::Scalar> findHeldStates(const std::vector<dou
   // IMU: integrate and average over each window (windows are sorted and disjoint).
   std::vector<std::size_t> imuCount;
   const std::vector<Mat3<Scalar>> imuMean =
-      detail::heldImuMeans(gyroTime, gyro, out, params.trapezoid, Vec3<Scalar>::Ones().eval(), imuCount);
+      detail::heldImuMeans(gyroTime, gyro, out, params.trapezoid, params.stillWindows, Vec3<Scalar>::Ones().eval(),
+                           imuCount);
   // Optical: average the usable frames inside each window.
   std::vector<Mat3<Scalar>> optMean(states, Mat3<Scalar>::Zero());
   out.opticalFrames.assign(states, 0);
@@ -307,6 +332,16 @@ inline HeldStates<typename Derived::Scalar> findHeldStates(const std::vector<dou
                    opticalTime.empty() ? 0.0 : opticalTime.back(), " s); expected the optical times on the IMU clock");
     IMUJOINT_CHECK(imuCount[s] > 0, "findHeldStates: hold ", s, " [", h.start[s], ", ", h.end[s],
                    "] s has no gyro sample after trimming; expected minHoldSeconds - 2·marginSeconds above the sample spacing");
+  }
+  out.opticalSpread.assign(states, Scalar(0));
+  for (std::size_t s = 0; s < states; ++s) {
+    const Mat3<Scalar> mean = detail::projectToRotation(optMean[s]);
+    Scalar squares(0);
+    for (std::size_t f = 0; f < optical.size(); ++f)
+      if (opticalTime[f] >= h.start[s] && opticalTime[f] <= h.end[s] && optical[f].allFinite())
+        squares += logMatrix(Mat3<Scalar>(mean.transpose() * optical[f])).squaredNorm();
+    const std::size_t frames = out.opticalFrames[s];
+    out.opticalSpread[s] = frames > 1 ? std::sqrt(squares / Scalar(3 * (frames - 1))) : Scalar(0);
   }
   out.imu = detail::relativeToFirst(imuMean);
   out.optical = detail::relativeToFirst(optMean);

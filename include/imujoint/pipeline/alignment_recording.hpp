@@ -8,6 +8,7 @@
 /// Then the held states are found in the gyro (alignment/held_states.hpp) and
 /// each body's rotation is solved (closed form by default, the paper's grid on
 /// request). Composition only.
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -35,6 +36,13 @@ struct AlignmentRecordingParams {
   bool estimateGyroScale = true;
   /// [1] largest per-axis scale correction accepted (MEMS sensitivity tolerances are about 1-3 %). Default 0.03.
   double maxGyroScaleError = 0.03;
+  /// Solve on the rotations from each hold to the next (A[s−1]ᵀ·A[s] against B[s−1]ᵀ·B[s]) instead of those from
+  /// state 0 (eq. 11). The gyro's integration noise of one turn is independent of the other turns', so the
+  /// steps carry independent errors of equal size and an unweighted fit of them is the least-squares one; A[s]
+  /// from state 0 piles the noise of s turns onto the last states and correlates them. The same rotation M
+  /// solves both (M·B·Mᵀ = A holds for products). The closed form and the gain estimate only: bruteForce
+  /// keeps the paper's eq. 11–14. Default true.
+  bool consecutiveSteps = true;
   HeldStateParams holds{};        ///< hold detection (thresholds in rad/s and s)
   MisalignmentSearchParams search{};  ///< grid, refinement, progress callback
 };
@@ -47,6 +55,11 @@ struct AlignmentEstimate {
   /// [1] per-axis gain applied to each gyro (true rate = gain ∘ (measured − offset)); ones when not estimated.
   Vec3<double> thighGyroGain = Vec3<double>::Ones(), shankGyroGain = Vec3<double>::Ones();
   std::string thighScaleNote, shankScaleNote;  ///< why a gain was not applied (empty when it was)
+  /// [deg] predicted RMS of each body's misalignment error (√trace of the rotation vector's covariance)
+  /// from the gyro noise measured in the holds, the integration time of each turn and, with
+  /// estimateGyroScale, the gains' prior; the optical noise, averaged over hundreds of frames per hold, is
+  /// left out. With three holds and a BMI160-like gyro (0.07 °/s per sample) it is 0.01–0.05°.
+  double thighUncertaintyDeg = 0.0, shankUncertaintyDeg = 0.0;
 };
 
 namespace detail {
@@ -60,63 +73,159 @@ inline Series<double> opticalAngularSpeed(const std::vector<Mat3<double>>& r, co
   return w;
 }
 
-/// Per-axis gyro gains g from the holds, jointly with the misalignment: A[s](g) = M·B[s]·Mᵀ for s = 1..S−1
-/// (nine equations for three held states, six unknowns), solved by Gauss-Newton on M = M0·exp(δ) and g
-/// with a prior g = 1 ± priorSigma per axis (a MEMS gyro's sensitivity tolerance), so that an axis the
-/// turns barely used keeps its gain of 1 (its scale then hardly matters). The residuals are weighted by
-/// measurementSigma (the holds' own noise). The hold windows stay those found on the raw gyro. Replaces
-/// states.imu by the corrected A[s] and returns g; ones and a note when it does not settle in range.
+/// The fit behind the gains and the misalignment's uncertainty: the residuals log(A[s](g)ᵀ·M·B[s]·Mᵀ) of
+/// every step (or of every state from state 0), each divided by the error behind it, all measured in the
+/// recording: the gyro's angle random walk σ_ω·√(Δt·T), the offset's error (σ_ω/√N per hold mean,
+/// interpolated between the two holds around the step with weights 1 − w and w at its middle) times T,
+/// and the optical hold means' error (spread/√frames of both holds); σ_ω is the gyro's per-sample noise
+/// in the hold windows, Δt the sample interval and T the time integrated (from the end of the window
+/// before to the start of this one with `steps` and stillWindows; from state 0 otherwise). The bias walk
+/// between holds (0.004° over a turn at 0.001 °/s/√s) is left out. Unknowns x = (δ, g − 1): M = M0·exp(δ),
+/// gains g.
 template <class Derived>
-Vec3<double> applyGyroGain(const std::vector<double>& gyroTime, const Eigen::MatrixBase<Derived>& gyro,
-                           HeldStates<double>& states, const HeldStateParams& hp, double maxError, std::string& note) {
-  constexpr double priorSigma = 0.01, measurementSigma = 0.01 * kRadPerDeg;
-  const std::size_t m = states.optical.size();
-  if (m < 2) {
-    note = "fewer than 2 held states besides the start: the gyro scale is not observable";
-    return Vec3<double>::Ones();
+class HoldFit {
+public:
+  HoldFit(const std::vector<double>& gyroTime, const Eigen::MatrixBase<Derived>& gyro, const HeldStates<double>& states,
+          const HeldStateParams& hp, bool steps)
+      : gyroTime_(gyroTime), gyro_(gyro), states_(states), hp_(hp), steps_(steps),
+        optical_(steps ? consecutiveSteps(states.optical) : states.optical) {
+    const std::size_t m = states.optical.size();
+    // σ_ω: the gyro's spread about each window's mean, pooled over the windows and the three axes.
+    const GyroHolds<double>& holds = states.holds;
+    double squares = 0.0;
+    std::size_t dof = 0;
+    std::vector<double> windowCount(holds.first.size(), 0.0);
+    for (std::size_t s = 0; s < holds.first.size(); ++s) {
+      std::size_t count = 0;
+      const Vec3<double> mean = holdGyroMean(gyroTime, gyro, holds, s, count);
+      for (std::size_t k = holds.first[s]; k <= holds.last[s]; ++k)
+        if (gyroTime[k] >= holds.start[s] && gyroTime[k] <= holds.end[s])
+          squares += (gyro.row(static_cast<Eigen::Index>(k)).transpose() - mean).squaredNorm();
+      dof += count > 1 ? 3 * (count - 1) : 0;
+      windowCount[s] = static_cast<double>(std::max<std::size_t>(count, 1));
+    }
+    const double var = dof > 0 ? squares / static_cast<double>(dof) : 0.0;
+    const double dt = (gyroTime.back() - gyroTime.front()) / static_cast<double>(gyroTime.size() - 1);
+    const bool perHold = !states.offsetTimes.empty();
+    sigma_.resize(m);
+    for (std::size_t s = 0; s < m; ++s) {
+      const std::size_t a = steps ? s : 0, b = s + 1;
+      const double from = hp.stillWindows ? holds.end[a] : 0.5 * (holds.start[a] + holds.end[a]);
+      const double to = hp.stillWindows ? holds.start[b] : 0.5 * (holds.start[b] + holds.end[b]);
+      const double t = std::max(to - from, 0.0);
+      const double ca = 0.5 * (holds.start[a] + holds.end[a]), cb = 0.5 * (holds.start[b] + holds.end[b]);
+      const double w = perHold && cb > ca ? std::clamp((0.5 * (from + to) - ca) / (cb - ca), 0.0, 1.0) : 0.0;
+      const double offsetVar =
+          perHold ? (1 - w) * (1 - w) / windowCount[a] + w * w / windowCount[b] : 1.0 / windowCount[0];
+      // The optical side: each hold's mean carries its frames' spread over √frames.
+      double opticalVar = 0.0;
+      for (const std::size_t k : {a, b})
+        if (k < states.opticalSpread.size() && states.opticalFrames[k] > 0)
+          opticalVar += states.opticalSpread[k] * states.opticalSpread[k] / static_cast<double>(states.opticalFrames[k]);
+      // floor: 0.001° (a noise-free gyro and optical system still have their quantisation)
+      sigma_[s] = std::max(std::sqrt(var * (dt * t + t * t * offsetVar) + opticalVar), 1e-3 * kRadPerDeg);
+    }
+    const MisalignmentSearch<double> search;
+    m0_ = search.closedForm(steps ? consecutiveSteps(states.imu) : states.imu, optical_).rotation;
   }
-  auto relative = [&](const Vec3<double>& gain) {
+
+  /// A[s] for the gains g (relative to state 0), integrated again from the gyro.
+  std::vector<Mat3<double>> imuStates(const Vec3<double>& gain) const {
     std::vector<std::size_t> count;
-    return relativeToFirst(heldImuMeans(gyroTime, gyro, states, hp.trapezoid, gain, count));
-  };
-  const MisalignmentSearch<double> search;
-  const Mat3<double> m0 = search.closedForm(states.imu, states.optical).rotation;
-  const auto rows = static_cast<Eigen::Index>(3 * m + 3);
-  auto residual = [&](const Eigen::Matrix<double, 6, 1>& x) {
-    const Vec3<double> gain = Vec3<double>::Ones() + x.tail<3>();
-    const Mat3<double> mm = m0 * expMatrix(Vec3<double>(x.head<3>()));
-    const std::vector<Mat3<double>> a = relative(gain);
-    Eigen::VectorXd r(rows);
-    for (std::size_t s = 0; s < m; ++s)
+    return relativeToFirst(heldImuMeans(gyroTime_, gyro_, states_, hp_.trapezoid, hp_.stillWindows, gain, count));
+  }
+
+  /// The weighted residuals (3 per step), for x = (δ, g − 1).
+  Eigen::VectorXd residual(const Eigen::Matrix<double, 6, 1>& x) const {
+    const std::vector<Mat3<double>> fromFirst = imuStates(Vec3<double>::Ones() + x.tail<3>());
+    const std::vector<Mat3<double>> a = steps_ ? consecutiveSteps(fromFirst) : fromFirst;
+    const Mat3<double> mm = m0_ * expMatrix(Vec3<double>(x.head<3>()));
+    Eigen::VectorXd r(static_cast<Eigen::Index>(3 * a.size()));
+    for (std::size_t s = 0; s < a.size(); ++s)
       r.segment<3>(static_cast<Eigen::Index>(3 * s)) =
-          logMatrix(Mat3<double>(a[s].transpose() * mm * states.optical[s] * mm.transpose())) / measurementSigma;
-    r.tail<3>() = x.tail<3>() / priorSigma;
+          logMatrix(Mat3<double>(a[s].transpose() * mm * optical_[s] * mm.transpose())) / sigma_[s];
     return r;
-  };
-  Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
-  constexpr double h = 1e-6;
-  for (int iter = 0; iter < 10; ++iter) {
-    const Eigen::VectorXd r = residual(x);
-    Eigen::MatrixXd j(rows, 6);
+  }
+
+  /// d residual / dx by central differences.
+  Eigen::MatrixXd jacobian(const Eigen::Matrix<double, 6, 1>& x) const {
+    constexpr double h = 1e-6;
+    Eigen::MatrixXd j(static_cast<Eigen::Index>(3 * optical_.size()), 6);
     for (int c = 0; c < 6; ++c) {
       Eigen::Matrix<double, 6, 1> up = x, down = x;
       up(c) += h;
       down(c) -= h;
       j.col(c) = (residual(up) - residual(down)) / (2 * h);
     }
-    const Eigen::Matrix<double, 6, 1> step = (j.transpose() * j).ldlt().solve(-j.transpose() * r);
+    return j;
+  }
+
+  /// [rad²] covariance of the misalignment's rotation vector at x: from the fit's normal matrix, with the
+  /// gains estimated under their prior (priorSigma > 0) or known (priorSigma = 0).
+  Mat3<double> misalignmentCovariance(const Eigen::Matrix<double, 6, 1>& x, double priorSigma) const {
+    const Eigen::MatrixXd j = jacobian(x);
+    if (priorSigma <= 0.0) return (j.leftCols<3>().transpose() * j.leftCols<3>()).inverse();
+    Eigen::Matrix<double, 6, 6> n = j.transpose() * j;
+    n.bottomRightCorner<3, 3>() += Mat3<double>::Identity() / (priorSigma * priorSigma);
+    return n.inverse().topLeftCorner<3, 3>();
+  }
+
+private:
+  const std::vector<double>& gyroTime_;
+  const Eigen::MatrixBase<Derived>& gyro_;
+  const HeldStates<double>& states_;
+  const HeldStateParams& hp_;
+  bool steps_;
+  std::vector<Mat3<double>> optical_;
+  std::vector<double> sigma_;
+  Mat3<double> m0_;
+};
+
+/// [1] per-axis prior SD of a MEMS gyro's gain (sensitivity tolerance about ±1 %).
+constexpr double kGyroGainPriorSigma = 0.01;
+
+/// Per-axis gyro gains g from the holds, jointly with the misalignment: A[s](g) = M·B[s]·Mᵀ for s = 1..S−1
+/// (nine equations for three held states, six unknowns), solved by Gauss-Newton on HoldFit with a prior
+/// g = 1 ± kGyroGainPriorSigma per axis, so that an axis the turns barely used keeps its gain of 1 (its
+/// scale then hardly matters). The hold windows stay those found on the raw gyro. Replaces states.imu by
+/// the corrected A[s] and returns g, with the misalignment's covariance in `covariance`; ones (and the
+/// covariance with the gains taken as 1) and a note when it does not settle in range.
+template <class Derived>
+Vec3<double> applyGyroGain(const std::vector<double>& gyroTime, const Eigen::MatrixBase<Derived>& gyro,
+                           HeldStates<double>& states, const HeldStateParams& hp, bool steps, double maxError,
+                           std::string& note, Mat3<double>& covariance) {
+  using X = Eigen::Matrix<double, 6, 1>;
+  const HoldFit<Derived> fit(gyroTime, gyro, states, hp, steps);
+  const auto fail = [&](const char* why) {
+    note = why;
+    covariance = fit.misalignmentCovariance(X::Zero(), 0.0);
+    return Vec3<double>::Ones();
+  };
+  if (states.optical.size() < 2) return fail("fewer than 2 held states besides the start: the gyro scale is not observable");
+  const double prior = kGyroGainPriorSigma;
+  X x = X::Zero();
+  for (int iter = 0; iter < 10; ++iter) {
+    const Eigen::VectorXd r = fit.residual(x);
+    const Eigen::MatrixXd j = fit.jacobian(x);
+    Eigen::Matrix<double, 6, 6> n = j.transpose() * j;
+    n.bottomRightCorner<3, 3>() += Mat3<double>::Identity() / (prior * prior);
+    X g = j.transpose() * r;
+    g.tail<3>() += x.tail<3>() / (prior * prior);
+    const X step = n.ldlt().solve(-g);
     x += step;
-    if (!x.allFinite() || x.tail<3>().cwiseAbs().maxCoeff() > maxError) {
-      note = "the gyro scale estimate left the accepted range";
-      return Vec3<double>::Ones();
-    }
+    if (!x.allFinite() || x.tail<3>().cwiseAbs().maxCoeff() > maxError)
+      return fail("the gyro scale estimate left the accepted range");
     if (step.cwiseAbs().maxCoeff() < 1e-10) break;
   }
   const Vec3<double> gain = Vec3<double>::Ones() + x.tail<3>();
-  states.imu = relative(gain);
+  covariance = fit.misalignmentCovariance(x, prior);
+  states.imu = fit.imuStates(gain);
   note.clear();
   return gain;
 }
+
+/// √trace of a rotation vector's covariance, in degrees: the predicted RMS of the rotation error.
+inline double rmsDeg(const Mat3<double>& covariance) { return std::sqrt(std::max(covariance.trace(), 0.0)) * kDegPerRad; }
 
 }  // namespace detail
 
@@ -146,17 +255,29 @@ AlignmentEstimate estimateMisalignment(const Recording& imu, const Table& ref,
   const std::vector<double> gyroTime(imu.time.data(), imu.time.data() + imu.time.size());
   out.thighStates = findHeldStates(gyroTime, imu.thighGyro, opticalOnImu, ref.thigh, p.holds);
   out.shankStates = findHeldStates(gyroTime, imu.shankGyro, opticalOnImu, ref.shank, p.holds);
+  Mat3<double> thighCov, shankCov;
   if (p.estimateGyroScale) {
-    out.thighGyroGain = detail::applyGyroGain(gyroTime, imu.thighGyro, out.thighStates, p.holds, p.maxGyroScaleError,
-                                              out.thighScaleNote);
-    out.shankGyroGain = detail::applyGyroGain(gyroTime, imu.shankGyro, out.shankStates, p.holds, p.maxGyroScaleError,
-                                              out.shankScaleNote);
+    out.thighGyroGain = detail::applyGyroGain(gyroTime, imu.thighGyro, out.thighStates, p.holds, p.consecutiveSteps,
+                                              p.maxGyroScaleError, out.thighScaleNote, thighCov);
+    out.shankGyroGain = detail::applyGyroGain(gyroTime, imu.shankGyro, out.shankStates, p.holds, p.consecutiveSteps,
+                                              p.maxGyroScaleError, out.shankScaleNote, shankCov);
+  } else {
+    using X = Eigen::Matrix<double, 6, 1>;
+    thighCov = detail::HoldFit(gyroTime, imu.thighGyro, out.thighStates, p.holds, p.consecutiveSteps)
+                   .misalignmentCovariance(X::Zero(), 0.0);
+    shankCov = detail::HoldFit(gyroTime, imu.shankGyro, out.shankStates, p.holds, p.consecutiveSteps)
+                   .misalignmentCovariance(X::Zero(), 0.0);
   }
+  out.thighUncertaintyDeg = detail::rmsDeg(thighCov);
+  out.shankUncertaintyDeg = detail::rmsDeg(shankCov);
   const MisalignmentSearch<double> search(p.search);
-  out.thigh = p.bruteForce ? search.bruteForce(out.thighStates.imu, out.thighStates.optical)
-                           : search.closedForm(out.thighStates.imu, out.thighStates.optical);
-  out.shank = p.bruteForce ? search.bruteForce(out.shankStates.imu, out.shankStates.optical)
-                           : search.closedForm(out.shankStates.imu, out.shankStates.optical);
+  const auto solve = [&](const HeldStates<double>& st) {
+    if (p.bruteForce) return search.bruteForce(st.imu, st.optical);
+    if (!p.consecutiveSteps) return search.closedForm(st.imu, st.optical);
+    return search.closedForm(detail::consecutiveSteps(st.imu), detail::consecutiveSteps(st.optical));
+  };
+  out.thigh = solve(out.thighStates);
+  out.shank = solve(out.shankStates);
   return out;
 }
 
