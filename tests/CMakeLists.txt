@@ -70,6 +70,10 @@ if(TARGET imujoint-cli)
   add_test(NAME cli_errors
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:imujoint-cli>
             ${CMAKE_CURRENT_BINARY_DIR}/cli-scratch)
+  # A 2-hour session through simulate, align and knee (about 15 s; 0.5 GB of scratch files, removed after).
+  add_test(NAME cli_two_hour_session
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_long_session.sh $<TARGET_FILE:imujoint-cli>
+            ${CMAKE_CURRENT_BINARY_DIR}/cli-long-scratch)
 endif()
 
 # ---- the package as a consumer sees it ----------------------------------------

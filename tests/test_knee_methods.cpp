@@ -7,6 +7,7 @@
 #include <imujoint/sim.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <future>
 #include <vector>
@@ -186,4 +187,50 @@ TEST_CASE("bad input: unequal series, non-finite samples, windows outside the da
   CHECK_THROWS_WITH_AS(kneeMethodAngles(r, {}, w), doctest::Contains("KneeWindows.ns"), Error);
   r.rateHz = 0.0;
   CHECK_THROWS_WITH_AS(kneeMethodAngles(r), doctest::Contains("expected 1..10000 Hz"), Error);
+}
+
+TEST_CASE("a 2-hour session streamed pair by pair: every angle after the stationary minute is finite and the error stays bounded") {
+  // The four streams of a 2-hour session come one sample at a time from the simulator's generators
+  // (sim::detail::SessionPlan, the same ones simulate() collects), so the session needs 69 MB here rather
+  // than simulate()'s 880 MB. The streaming variant then runs over all 720,000 pairs with no look-ahead.
+  sim::SessionParams p;
+  p.protocol.pedallingMinutes = 120.0;
+  p.protocol.alignment = false;
+  p.optical.enabled = false;
+  p.clock = sim::ClockParams::fixedGrid(10);
+  const sim::detail::SessionPlan plan(p, 21);
+  std::array<std::vector<double>, 4> values;  // thigh gyro, thigh acc, shank gyro, shank acc (x, y, z per sample)
+  std::vector<double> time;
+  for (int i = 0; i < 2; ++i)
+    for (const bool gyro : {true, false}) {
+      std::vector<double>& v = values[static_cast<std::size_t>(2 * i + (gyro ? 0 : 1))];
+      const bool keepTime = i == 0 && gyro;
+      plan.generateImu(false, i, gyro, [&](std::int64_t, double t, const Vec3<double>& x, const Quat<double>&) {
+        v.insert(v.end(), {x.x(), x.y(), x.z()});
+        if (keepTime) time.push_back(t);
+      });
+    }
+  const std::size_t n = time.size();
+  REQUIRE(n >= 7200u * 100u);
+  for (const auto& v : values) REQUIRE(v.size() == 3 * n);  // one grid: every stream has the same samples
+  StreamingKneeAngled stream(0.01);
+  const auto at = [&](std::size_t stream, std::size_t k) { return Vec3<double>(&values[stream][3 * k]); };
+  std::size_t nonFinite = 0;
+  double squares = 0.0;
+  std::size_t counted = 0;
+  const double lastTenMinutes = plan.trialDuration - 600.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double knee = stream.update(at(0, k), at(1, k), at(2, k), at(3, k)) * kDegPerRad;
+    if (time[k] < p.protocol.stationarySeconds) continue;  // calibration: the output may not exist yet
+    if (!std::isfinite(knee)) ++nonFinite;
+    if (time[k] >= lastTenMinutes) {
+      const double e = knee - plan.truthAt(time[k]).kneeImuDeg;
+      squares += e * e;
+      ++counted;
+    }
+  }
+  CHECK(nonFinite == 0);
+  const double rms = std::sqrt(squares / double(counted));
+  MESSAGE("2-hour stream: RMS error against the true IMU-frame knee angle over the last 10 minutes ", rms, " deg");
+  CHECK(rms <= 1.5);  // the issue's bound for the robust angle
 }
