@@ -632,7 +632,9 @@ TEST_CASE("findHeldStates with stillWindows: the gyro inside a hold's window doe
   const sim::Recording& al = s.alignment;
   const std::vector<double> tg = imuSeconds(al.thigh.gyro, al.startEpochMs);
   const std::vector<double> to = opticalSeconds(al.reference, p.optical.alignmentDelaySeconds);
-  const HeldStates<double> base = findHeldStates(tg, al.thigh.gyro.values, to, al.reference.thigh);
+  HeldStateParams still;
+  still.stillWindows = true;
+  const HeldStates<double> base = findHeldStates(tg, al.thigh.gyro.values, to, al.reference.thigh, still);
   // Replace the gyro inside every averaging window by other noise of the same size around the same mean:
   // the windows and the holds' offsets stay, the held states must not move at all. (A sample is the mean
   // rate over the interval ending at it, so the window's first sample, whose interval starts before the
@@ -665,12 +667,11 @@ TEST_CASE("findHeldStates with stillWindows: the gyro inside a hold's window doe
     for (const Eigen::Index r : rows) other.row(r) += shift.transpose();
     CHECK(rows.size() > 300);
   }
-  const HeldStates<double> moved = findHeldStates(tg, other, to, al.reference.thigh);
+  const HeldStates<double> moved = findHeldStates(tg, other, to, al.reference.thigh, still);
   REQUIRE(moved.imu.size() == base.imu.size());
   for (std::size_t k = 0; k < base.imu.size(); ++k) CHECK(distanceDeg(moved.imu[k], base.imu[k]) <= 1e-9);
-  // Integrating through the windows (stillWindows = false) does see the new noise.
-  HeldStateParams integrate;
-  integrate.stillWindows = false;
+  // Integrating through the windows (stillWindows = false, the default) does see the new noise.
+  const HeldStateParams integrate;
   const HeldStates<double> a = findHeldStates(tg, al.thigh.gyro.values, to, al.reference.thigh, integrate);
   const HeldStates<double> b = findHeldStates(tg, other, to, al.reference.thigh, integrate);
   double largest = 0.0;

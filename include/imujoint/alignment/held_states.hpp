@@ -52,14 +52,13 @@ struct HeldStateParams {
   /// false: the step (t_k, t_{k+1}] turns by sample k+1, the mean rate over it (the sensor convention);
   /// true: by (ω_k + ω_{k+1})/2, for instantaneous rate samples. Default false.
   bool trapezoid = false;
-  /// Inside a hold's averaging window the body is held still: the gyro reads its offset (measured there)
-  /// and noise, so nothing is integrated there and the IMU orientation of the hold is the one the turn
-  /// before it ends in. Integrating through the windows only adds the gyro's angle random walk,
-  /// σ_ω·√(Δt·T) over T seconds of holds (0.07 °/s per 10 ms sample: 0.034° per axis over the 23 s between
-  /// state 0 and the last hold of the simulated protocol, against 0.021° over the 9 s of turns and
-  /// margins alone). A constant slow motion inside a window is taken for offset either way (the offset is
-  /// measured there). false: integrate every sample. Default true.
-  bool stillWindows = true;
+  /// true: inside a hold's averaging window the body is taken as still: nothing is integrated there and
+  /// the IMU orientation of the hold is the one the turn before it ends in. That removes the gyro's angle
+  /// random walk over the windows (σ_ω²·Δt·L/3 per window of length L), but a hold by hand moves (tremor,
+  /// sway), and the optical mean over the window sees that motion while the IMU state would not. false:
+  /// integrate every sample, so the IMU mean follows the same motion as the optical one. On the simulated
+  /// alignment recordings (still holds) both give the same figures (docs/pipeline.md §5). Default false.
+  bool stillWindows = false;
   int expectedStates = 0;         ///< [1] holds expected, state 0 included; 0 = any number >= 3. Default 0.
   double rotationTolerance = 1e-3;  ///< [1] optical frames used must satisfy ‖OᵀO − I‖_F ≤ tol, det > 0. Default 1e-3.
 

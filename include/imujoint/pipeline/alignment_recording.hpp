@@ -110,9 +110,13 @@ public:
     sigma_.resize(m);
     for (std::size_t s = 0; s < m; ++s) {
       const std::size_t a = steps ? s : 0, b = s + 1;
-      const double from = hp.stillWindows ? holds.end[a] : 0.5 * (holds.start[a] + holds.end[a]);
-      const double to = hp.stillWindows ? holds.start[b] : 0.5 * (holds.start[b] + holds.end[b]);
-      const double t = std::max(to - from, 0.0);
+      // Between the windows the gyro is integrated; inside them (without stillWindows) the hold's mean
+      // orientation averages the walk: a mean over a window of length L carries σ²·Δt·L/3 of it.
+      const double from = holds.end[a], to = holds.start[b];
+      double t = std::max(to - from, 0.0);
+      for (std::size_t k = a + 1; hp.stillWindows && k < b; ++k) t -= holds.end[k] - holds.start[k];  // held, not integrated
+      const double inWindows =
+          hp.stillWindows ? 0.0 : (holds.end[a] - holds.start[a] + holds.end[b] - holds.start[b]) / 3.0;
       const double ca = 0.5 * (holds.start[a] + holds.end[a]), cb = 0.5 * (holds.start[b] + holds.end[b]);
       const double w = perHold && cb > ca ? std::clamp((0.5 * (from + to) - ca) / (cb - ca), 0.0, 1.0) : 0.0;
       const double offsetVar =
@@ -123,7 +127,7 @@ public:
         if (k < states.opticalSpread.size() && states.opticalFrames[k] > 0)
           opticalVar += states.opticalSpread[k] * states.opticalSpread[k] / static_cast<double>(states.opticalFrames[k]);
       // floor: 0.001° (a noise-free gyro and optical system still have their quantisation)
-      sigma_[s] = std::max(std::sqrt(var * (dt * t + t * t * offsetVar) + opticalVar), 1e-3 * kRadPerDeg);
+      sigma_[s] = std::max(std::sqrt(var * (dt * (t + inWindows) + t * t * offsetVar) + opticalVar), 1e-3 * kRadPerDeg);
     }
     const MisalignmentSearch<double> search;
     m0_ = search.closedForm(steps ? consecutiveSteps(states.imu) : states.imu, optical_).rotation;
