@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include <imujoint/io.hpp>
 #include <imujoint/pipeline.hpp>
@@ -66,6 +67,13 @@ void addAlignCommand(CLI::App& app) {
                   "optical clock offset %.3f s) -> %s\n",
                   e.thigh.angleDeg, e.thighUncertaintyDeg, e.shank.angleDeg, e.shankUncertaintyDeg, method,
                   e.opticalOffsetSeconds, o->out.c_str());
+    // 0.05°: the accuracy aimed at (docs/pipeline.md §5); above it, say what would help.
+    for (const auto& [body, uncertainty] : {std::pair{"thigh", e.thighUncertaintyDeg}, std::pair{"shank", e.shankUncertaintyDeg}})
+      if (!o->quiet && uncertainty > 0.05)
+        std::fprintf(stderr,
+                     "align: note: the %s misalignment is uncertain by %.3f deg (RMS); turns about more different "
+                     "axes, or more holds, would determine it better\n",
+                     body, uncertainty);
   });
 }
 
