@@ -309,7 +309,8 @@ TEST_CASE("MetabaseCsvWriter writes sample by sample the bytes writeMetabaseCsv 
   CHECK(io::csvtext::readFile(streamed) == io::csvtext::readFile(whole));
 
   const fs::path refused = scratch("writer_refused.csv");
-  fs::remove(refused);
+  for (const auto& e : fs::directory_iterator(refused.parent_path()))  // what a killed earlier run may have left
+    if (e.path().filename().string().rfind("writer_refused.csv", 0) == 0) fs::remove(e.path());
   const auto leftovers = [&] {
     int count = 0;
     for (const auto& e : fs::directory_iterator(refused.parent_path()))
@@ -354,7 +355,8 @@ TEST_CASE("ReferenceCsvWriter writes frame by frame the bytes writeReferenceCsv 
   }
   CHECK(io::csvtext::readFile(streamed) == io::csvtext::readFile(whole));
   const fs::path refused = scratch("ref_writer_refused.csv");
-  fs::remove(refused);
+  for (const auto& e : fs::directory_iterator(refused.parent_path()))  // what a killed earlier run may have left
+    if (e.path().filename().string().rfind("ref_writer_refused.csv", 0) == 0) fs::remove(e.path());
   {
     io::ReferenceCsvWriter w(refused);
     w.add(1.0, t.thigh[1], t.shank[1], Vec3<double>::Zero());
@@ -366,4 +368,16 @@ TEST_CASE("ReferenceCsvWriter writes frame by frame the bytes writeReferenceCsv 
   }
   for (const auto& e : fs::directory_iterator(refused.parent_path()))
     CHECK(e.path().filename().string().rfind("ref_writer_refused.csv", 0) != 0);
+}
+
+TEST_CASE("AtomicFileWriter refuses to be used after commit(), in every build") {
+  const fs::path p = scratch("committed_twice.txt");
+  io::csvtext::AtomicFileWriter w(p);
+  w.write("one\n");
+  w.commit();
+  CHECK(io::csvtext::readFile(p) == "one\n");
+  CHECK_THROWS_WITH_AS(w.commit(), doctest::Contains("committed_twice.txt: already committed or failed"), imujoint::Error);
+  w.write("two\n");  // buffered only: the check comes with the next write to the file
+  CHECK_THROWS_WITH_AS(w.commit(), doctest::Contains("already committed"), imujoint::Error);
+  CHECK(io::csvtext::readFile(p) == "one\n");
 }

@@ -214,7 +214,7 @@ TEST_CASE("a 2-hour session streamed pair by pair: every angle after the station
   REQUIRE(n >= 7200u * 100u);
   for (const auto& v : values) REQUIRE(v.size() == 3 * n);  // one grid: every stream has the same samples
   StreamingKneeAngled stream(0.01);
-  const auto at = [&](std::size_t stream, std::size_t k) { return Vec3<double>(&values[stream][3 * k]); };
+  const auto at = [&](std::size_t which, std::size_t k) { return Vec3<double>(&values[which][3 * k]); };
   std::size_t nonFinite = 0;
   double squares = 0.0;
   std::size_t counted = 0;

@@ -681,9 +681,9 @@ int sameFiles(const fs::path& a, const fs::path& b) {
 }  // namespace
 
 TEST_CASE("writeSimulatedSession writes, sample by sample, the files writeSession writes from memory, byte for byte") {
-  // The streamed files come from the same random sources as simulate()'s arrays but through
-  // another path (one sample at a time, the optical gaps drawn ahead of the frames), so
-  // equality of every byte checks the streaming path against the in-memory one.
+  // simulate() collects the same per-stream generators that writeSimulatedSession() streams, so
+  // this checks what differs between the two: the row-by-row writers against the whole-table
+  // ones, the truth rows computed per sample against the truth series, and the summary.
   struct Case {
     const char* name;
     bool optical, alignment;

@@ -5,6 +5,7 @@
 # robust angle meets the issue's per-cycle RMSE bound against the reference.
 #   bash tests/cli/test_long_session.sh path/to/imujoint scratch-dir
 set -uo pipefail
+export LC_ALL=C
 bin=$1
 work=$2
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
@@ -23,17 +24,22 @@ bad=$(awk -F, 'NR > 1 { for (i = 4; i <= 6; i++) if ($i !~ /^-?[0-9]+(\.[0-9]+)?
 
 # summary.json against truth.json (both written by this project's own JSON writers: one key per line)
 number() { grep -m1 "\"$2\"" "$1" | sed 's/.*: *\([-0-9.e+]*\).*/\1/'; }
+# A value that did not come out as a number (a missing key, null) fails rather than passing a comparison.
+isNumber() { [[ $1 =~ ^-?[0-9]+(\.[0-9]+)?([eE][-+]?[0-9]+)?$ ]] || { fail "$2 is '$1', not a number"; return 1; }; }
 trueCycles=$(number s/truth.json cycles)
 cycles=$(number k/summary.json cycles)
 # The reference's cycles: the first and last cycles of the trial may be cut by the time alignment.
-awk -v a="$cycles" -v b="$trueCycles" 'BEGIN { exit !(a >= b - 3 && a <= b) }' ||
+isNumber "$trueCycles" "truth cycles" && isNumber "$cycles" "knee cycles" &&
+  awk -v a="$cycles" -v b="$trueCycles" 'BEGIN { exit !(a >= b - 3 && a <= b) }' ||
   fail "knee found $cycles cycles; the truth has $trueCycles"
 trueRpm=$(number s/truth.json cadence_mean_rpm)
 rpm=$(grep -A2 '"cadence_rpm"' k/summary.json | grep -m1 '"mean"' | sed 's/.*: *\([-0-9.e+]*\).*/\1/')
-awk -v a="$rpm" -v b="$trueRpm" 'BEGIN { d = a - b; exit !(d <= 0.5 && d >= -0.5) }' ||
+isNumber "$trueRpm" "truth cadence" && isNumber "$rpm" "knee cadence" &&
+  awk -v a="$rpm" -v b="$trueRpm" 'BEGIN { d = a - b; exit !(d <= 0.5 && d >= -0.5) }' ||
   fail "cadence $rpm rpm; the truth is $trueRpm rpm (expected within 0.5)"
 robust=$(grep -A4 '"robust"' k/summary.json | grep -A2 '"rmse_deg"' | grep -m1 '"mean"' | sed 's/.*: *\([-0-9.e+]*\).*/\1/')
-awk -v a="$robust" 'BEGIN { exit !(a <= 1.5) }' || fail "robust per-cycle RMSE $robust deg; expected <= 1.5"
+isNumber "$robust" "robust RMSE" && { awk -v a="$robust" 'BEGIN { exit !(a <= 1.5) }' ||
+  fail "robust per-cycle RMSE $robust deg; expected <= 1.5"; }
 echo "2-hour session: $rows rows, $cycles cycles (truth $trueCycles), cadence $rpm rpm (truth $trueRpm), robust RMSE $robust deg"
 
 rm -rf "$work"

@@ -269,6 +269,7 @@ public:
     // A name of our own beside the target (same file system, so the rename is atomic),
     // created exclusively ("x": fails if anything, even a link, already has that name),
     // so that two writers never share it and a user's own file is never overwritten.
+    buffer_.reserve(kBlock + 4096);  // before the file exists, so a failure here leaves nothing behind
     std::random_device entropy;
     int error = 0;
     for (int attempt = 0; attempt < 8 && file_ == nullptr; ++attempt) {
@@ -281,7 +282,6 @@ public:
     }
     IMUJOINT_CHECK(file_ != nullptr, name_, ": cannot open for writing (through ", printable(tmp_.string()), ": ",
                    std::generic_category().message(error), "); expected a writable path");
-    buffer_.reserve(kBlock + 4096);
   }
   AtomicFileWriter(const AtomicFileWriter&) = delete;
   AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
@@ -307,14 +307,16 @@ public:
   /// imujoint::Error (and removes the temporary file) on a write or rename error.
   void commit() {
     namespace fs = std::filesystem;
-    IMUJOINT_ASSERT(file_ != nullptr);
+    checkOpen();
     flush();
+    errno = 0;
     const bool closed = std::fclose(file_) == 0;
     const int error = errno;
     file_ = nullptr;
     std::error_code ec;
     if (!closed) {
       fs::remove(tmp_, ec);
+      tmp_.clear();
       imujoint::detail::fail(name_, ": write error (", std::generic_category().message(error), ")");
     }
     if (fs::exists(status_)) fs::permissions(tmp_, status_.permissions(), fs::perm_options::replace, ec);  // best effort
@@ -322,6 +324,7 @@ public:
     if (ec) {
       const std::string why = ec.message();
       fs::remove(tmp_, ec);
+      tmp_.clear();
       imujoint::detail::fail(name_, ": cannot rename the temporary file into place (", why, ")");
     }
     tmp_.clear();
@@ -333,9 +336,13 @@ private:
     put(buffer_);
     buffer_.clear();
   }
+  /// A writer is used after commit() or after a failed write: a caller's error, refused in every build.
+  void checkOpen() const {
+    IMUJOINT_CHECK(file_ != nullptr, name_, ": already committed or failed; expected a writer that is still open");
+  }
   void put(std::string_view text) {
-    IMUJOINT_ASSERT(file_ != nullptr);
     if (text.empty()) return;
+    checkOpen();
     errno = 0;
     if (std::fwrite(text.data(), 1, text.size(), file_) != text.size()) {
       const int error = errno;

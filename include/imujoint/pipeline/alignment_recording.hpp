@@ -10,6 +10,7 @@
 /// request). Composition only.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -37,11 +38,11 @@ struct AlignmentRecordingParams {
   /// [1] largest per-axis scale correction accepted (MEMS sensitivity tolerances are about 1-3 %). Default 0.03.
   double maxGyroScaleError = 0.03;
   /// Solve on the rotations from each hold to the next (A[s−1]ᵀ·A[s] against B[s−1]ᵀ·B[s]) instead of those from
-  /// state 0 (eq. 11). The gyro's integration noise of one turn is independent of the other turns', so the
-  /// steps carry independent errors of equal size and an unweighted fit of them is the least-squares one; A[s]
-  /// from state 0 piles the noise of s turns onto the last states and correlates them. The same rotation M
-  /// solves both (M·B·Mᵀ = A holds for products). The closed form and the gain estimate only: bruteForce
-  /// keeps the paper's eq. 11–14. Default true.
+  /// state 0 (eq. 11). The gyro's integration noise lies mostly in the turns, so the steps carry nearly
+  /// independent errors of similar size (neighbours share one hold's mean and offset), while A[s] from state 0
+  /// piles the noise of s turns onto the last states and correlates them. The same rotation M solves both
+  /// (M·B·Mᵀ = A holds for products). The closed form and the gain estimate only: bruteForce keeps the paper's
+  /// eq. 11–14. Default true.
   bool consecutiveSteps = true;
   HeldStateParams holds{};        ///< hold detection (thresholds in rad/s and s)
   MisalignmentSearchParams search{};  ///< grid, refinement, progress callback
@@ -55,10 +56,11 @@ struct AlignmentEstimate {
   /// [1] per-axis gain applied to each gyro (true rate = gain ∘ (measured − offset)); ones when not estimated.
   Vec3<double> thighGyroGain = Vec3<double>::Ones(), shankGyroGain = Vec3<double>::Ones();
   std::string thighScaleNote, shankScaleNote;  ///< why a gain was not applied (empty when it was)
-  /// [deg] predicted RMS of each body's misalignment error (√trace of the rotation vector's covariance)
-  /// from the gyro noise measured in the holds, the integration time of each turn and, with
-  /// estimateGyroScale, the gains' prior; the optical noise, averaged over hundreds of frames per hold, is
-  /// left out. With three holds and a BMI160-like gyro (0.07 °/s per sample) it is 0.01–0.05°.
+  /// [deg] predicted RMS of each body's misalignment error (√trace of the rotation vector's covariance of
+  /// detail::HoldFit): from the gyro and optical noise measured in the recording, the integration time of each
+  /// turn and, with estimateGyroScale, the gains' prior. With three holds and a BMI160-like gyro (0.07 °/s per
+  /// sample) it is 0.016–0.15° on the simulated recordings, with the geometry of the turns; NaN when it cannot
+  /// be computed.
   double thighUncertaintyDeg = 0.0, shankUncertaintyDeg = 0.0;
 };
 
@@ -78,9 +80,11 @@ inline Series<double> opticalAngularSpeed(const std::vector<Mat3<double>>& r, co
 /// recording: the gyro's angle random walk σ_ω·√(Δt·T), the offset's error (σ_ω/√N per hold mean,
 /// interpolated between the two holds around the step with weights 1 − w and w at its middle) times T,
 /// and the optical hold means' error (spread/√frames of both holds); σ_ω is the gyro's per-sample noise
-/// in the hold windows, Δt the sample interval and T the time integrated (from the end of the window
-/// before to the start of this one with `steps` and stillWindows; from state 0 otherwise). The bias walk
-/// between holds (0.004° over a turn at 0.001 °/s/√s) is left out. Unknowns x = (δ, g − 1): M = M0·exp(δ),
+/// in the hold windows, Δt the sample interval and T the time integrated between the two windows (from the
+/// end of the first to the start of the second, less the windows in between with stillWindows); without
+/// stillWindows each window's mean adds a third of its length to the walk's time (the offset, measured
+/// in the window, has no error there). The bias walk between holds (0.004° over a turn at 0.001 °/s/√s)
+/// is left out. Unknowns x = (δ, g − 1): M = M0·exp(δ),
 /// gains g.
 template <class Derived>
 class HoldFit {
@@ -167,6 +171,7 @@ public:
   /// [rad²] covariance of the misalignment's rotation vector at x: from the fit's normal matrix, with the
   /// gains estimated under their prior (priorSigma > 0) or known (priorSigma = 0).
   Mat3<double> misalignmentCovariance(const Eigen::Matrix<double, 6, 1>& x, double priorSigma) const {
+    if (optical_.size() < 2) return Mat3<double>::Constant(std::numeric_limits<double>::quiet_NaN());
     const Eigen::MatrixXd j = jacobian(x);
     if (priorSigma <= 0.0) return (j.leftCols<3>().transpose() * j.leftCols<3>()).inverse();
     Eigen::Matrix<double, 6, 6> n = j.transpose() * j;
@@ -229,7 +234,10 @@ Vec3<double> applyGyroGain(const std::vector<double>& gyroTime, const Eigen::Mat
 }
 
 /// √trace of a rotation vector's covariance, in degrees: the predicted RMS of the rotation error.
-inline double rmsDeg(const Mat3<double>& covariance) { return std::sqrt(std::max(covariance.trace(), 0.0)) * kDegPerRad; }
+inline double rmsDeg(const Mat3<double>& covariance) {
+  const double trace = covariance.trace();
+  return std::isfinite(trace) ? std::sqrt(std::max(trace, 0.0)) * kDegPerRad : std::numeric_limits<double>::quiet_NaN();
+}
 
 }  // namespace detail
 

@@ -10,11 +10,8 @@
 /// orientations, every error drawn). Deterministic for a seed on every platform
 /// (sim/random.hpp). Units inside: s, m, rad, rad/s, m/s²; MetaBase units (g, deg/s)
 /// only appear in the error-model parameters, which are given in the sensor's own units.
-#include <algorithm>
 #include <array>
-#include <cmath>
 #include <cstdint>
-#include <limits>
 #include <type_traits>
 #include <vector>
 

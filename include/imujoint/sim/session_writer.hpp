@@ -13,14 +13,12 @@
 /// optical frame: 67 MB in all at 10 hours, against 4.4 GB in memory).
 /// The only sim header that uses io/ (the simulator itself depends on core only).
 /// Every file goes through a temporary name and a rename; JSON through io::JsonWriter.
-#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <random>
 #include <string>
 #include <system_error>
-#include <vector>
 
 #include "imujoint/io/csv_text.hpp"
 #include "imujoint/io/json_writer.hpp"
