@@ -29,6 +29,18 @@ fs::path writeText(const std::string& name, const std::string& text) {
 const char* kAccHeader = "epoc (ms),timestamp (+0200),elapsed (s),x-axis (g),y-axis (g),z-axis (g)\n";
 const char* kGyroHeader = "epoc (ms),timestamp (+0200),elapsed (s),x-axis (deg/s),y-axis (deg/s),z-axis (deg/s)\n";
 
+/// Files in the scratch directory whose name starts with `prefix` (a file and its writer's temporaries);
+/// with `remove`, they are deleted first (what a killed earlier run may have left).
+int filesStartingWith(const std::string& prefix, bool remove = false) {
+  int count = 0;
+  for (const auto& e : fs::directory_iterator(scratch(prefix).parent_path()))
+    if (e.path().filename().string().rfind(prefix, 0) == 0) {
+      if (remove) fs::remove(e.path());
+      ++count;
+    }
+  return remove ? 0 : count;
+}
+
 std::string firstDataLine(const fs::path& p) {
   std::ifstream in(p);
   std::string line;
@@ -309,14 +321,8 @@ TEST_CASE("MetabaseCsvWriter writes sample by sample the bytes writeMetabaseCsv 
   CHECK(io::csvtext::readFile(streamed) == io::csvtext::readFile(whole));
 
   const fs::path refused = scratch("writer_refused.csv");
-  for (const auto& e : fs::directory_iterator(refused.parent_path()))  // what a killed earlier run may have left
-    if (e.path().filename().string().rfind("writer_refused.csv", 0) == 0) fs::remove(e.path());
-  const auto leftovers = [&] {
-    int count = 0;
-    for (const auto& e : fs::directory_iterator(refused.parent_path()))
-      count += e.path().filename().string().rfind("writer_refused.csv", 0) == 0 ? 1 : 0;
-    return count;
-  };
+  filesStartingWith("writer_refused.csv", true);
+  const auto leftovers = [] { return filesStartingWith("writer_refused.csv"); };
   {
     io::MetabaseCsvWriter w(refused, io::MetabaseQuantity::Acceleration, 120);
     w.add(1000, 0.0, 0.0, 1.0);
@@ -355,8 +361,7 @@ TEST_CASE("ReferenceCsvWriter writes frame by frame the bytes writeReferenceCsv 
   }
   CHECK(io::csvtext::readFile(streamed) == io::csvtext::readFile(whole));
   const fs::path refused = scratch("ref_writer_refused.csv");
-  for (const auto& e : fs::directory_iterator(refused.parent_path()))  // what a killed earlier run may have left
-    if (e.path().filename().string().rfind("ref_writer_refused.csv", 0) == 0) fs::remove(e.path());
+  filesStartingWith("ref_writer_refused.csv", true);
   {
     io::ReferenceCsvWriter w(refused);
     w.add(1.0, t.thigh[1], t.shank[1], Vec3<double>::Zero());
@@ -366,8 +371,7 @@ TEST_CASE("ReferenceCsvWriter writes frame by frame the bytes writeReferenceCsv 
     CHECK_THROWS_WITH_AS(w.add(nan, t.thigh[1], t.shank[1], Vec3<double>::Zero()),
                          doctest::Contains("time nan at frame 1; expected finite"), imujoint::Error);
   }
-  for (const auto& e : fs::directory_iterator(refused.parent_path()))
-    CHECK(e.path().filename().string().rfind("ref_writer_refused.csv", 0) != 0);
+  CHECK(filesStartingWith("ref_writer_refused.csv") == 0);
 }
 
 TEST_CASE("AtomicFileWriter refuses to be used after commit(), in every build") {
