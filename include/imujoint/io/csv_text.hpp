@@ -19,6 +19,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "imujoint/core/error.hpp"
@@ -365,6 +366,37 @@ private:
   std::filesystem::file_status status_;
   std::FILE* file_ = nullptr;
   std::string buffer_;
+};
+
+/// A CSV file written one row at a time in constant memory through a row format: a class
+/// constructed from the file's name (for its errors) and its own arguments, with header(),
+/// append(out, fields...) that checks and formats one row, and count(). The format is made
+/// (and checks its arguments) before the file is; the header goes first; nothing appears
+/// under `path` until commit() (AtomicFileWriter), and a refused row throws and, once the
+/// writer is destroyed, leaves no file behind.
+template <class Format>
+class RowFileWriter {
+public:
+  /// formatArgs: the format's constructor arguments after the file name.
+  template <class... Args>
+  explicit RowFileWriter(const std::filesystem::path& path, Args&&... formatArgs)
+      : format_(path.string(), std::forward<Args>(formatArgs)...), file_(path) {
+    file_.write(format_.header());
+  }
+  /// One row: the fields of the format's append().
+  template <class... Fields>
+  void add(const Fields&... fields) {
+    format_.append(file_.buffer(), fields...);
+    file_.flushIfFull();
+  }
+  /// Rows added so far.
+  std::size_t size() const { return format_.count(); }
+  /// Renames the finished file into place.
+  void commit() { file_.commit(); }
+
+private:
+  Format format_;
+  AtomicFileWriter file_;
 };
 
 /// Writes `content` to `path` through AtomicFileWriter: a temporary file in the same

@@ -127,7 +127,8 @@ inline std::string metabaseHeader(MetabaseQuantity q, int utcOffsetMinutes,
 /// backwards or outside 1970..9999, naming `name` and the sample index.
 class MetabaseRowFormat {
 public:
-  MetabaseRowFormat(MetabaseQuantity quantity, int utcOffsetMinutes, MetabaseUnits units, const std::string& name)
+  MetabaseRowFormat(const std::string& name, MetabaseQuantity quantity, int utcOffsetMinutes,
+                    MetabaseUnits units = MetabaseUnits::Native)
       : quantity_(quantity), units_(units), offset_(utcOffsetMinutes), file_(csvtext::printable(name)) {
     IMUJOINT_CHECK(std::abs(utcOffsetMinutes) <= kMetabaseMaxOffsetMinutes, file_, ": UTC offset ", utcOffsetMinutes,
                    " min; expected at most ±", kMetabaseMaxOffsetMinutes);
@@ -176,7 +177,7 @@ inline std::string metabaseCsvText(const MetabaseStream& s, const std::string& n
   const std::size_t n = s.epochMs.size();
   IMUJOINT_CHECK(static_cast<std::size_t>(s.values.rows()) == n, csvtext::printable(name), ": ", n, " epochs but ",
                  s.values.rows(), " value rows; expected one row per epoch");
-  MetabaseRowFormat format(s.quantity, s.utcOffsetMinutes, s.units, name);
+  MetabaseRowFormat format(name, s.quantity, s.utcOffsetMinutes, s.units);
   std::string out = format.header();
   out.reserve(64 + n * 72);
   for (std::size_t k = 0; k < n; ++k) {
@@ -193,29 +194,12 @@ inline void writeMetabaseCsv(const std::filesystem::path& path, const MetabaseSt
 }
 
 /// A MetaBase CSV written one sample at a time in constant memory, byte for byte the
-/// file writeMetabaseCsv() writes for the same samples. Nothing appears under `path`
-/// until commit(); a refused sample (MetabaseRowFormat) throws and, once the writer is
-/// destroyed, leaves no file behind.
-class MetabaseCsvWriter {
-public:
-  MetabaseCsvWriter(const std::filesystem::path& path, MetabaseQuantity quantity, int utcOffsetMinutes,
-                    MetabaseUnits units = MetabaseUnits::Native)
-      : format_(quantity, utcOffsetMinutes, units, path.string()), file_(path) {
-    file_.write(format_.header());
-  }
-  /// One sample: epoch (ms since 1970, UTC) and the three axes in the file's units.
-  void add(std::int64_t epochMs, double x, double y, double z) {
-    format_.append(file_.buffer(), epochMs, x, y, z);
-    file_.flushIfFull();
-  }
-  std::size_t size() const { return format_.count(); }
-  /// Renames the finished file into place.
-  void commit() { file_.commit(); }
-
-private:
-  MetabaseRowFormat format_;
-  csvtext::AtomicFileWriter file_;
-};
+/// file writeMetabaseCsv() writes for the same samples (csvtext::RowFileWriter):
+///
+///     MetabaseCsvWriter w(path, MetabaseQuantity::AngularRate, utcOffsetMinutes);  // [, units]
+///     w.add(epochMs, x, y, z);   // per sample, in the file's units; MetabaseRowFormat checks it
+///     w.commit();
+using MetabaseCsvWriter = csvtext::RowFileWriter<MetabaseRowFormat>;
 
 /// Parses the text of a MetaBase CSV; `file` (its name) goes into the errors. Blank
 /// lines are skipped; any other malformed line throws imujoint::Error naming the file

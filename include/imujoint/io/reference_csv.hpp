@@ -114,26 +114,12 @@ inline void writeReferenceCsv(const std::filesystem::path& path, const Reference
 }
 
 /// reference.csv written one frame at a time in constant memory, byte for byte the
-/// file writeReferenceCsv() writes for the same frames. Nothing appears under `path`
-/// until commit(); a refused frame throws and, once the writer is destroyed, leaves
-/// no file behind.
-class ReferenceCsvWriter {
-public:
-  explicit ReferenceCsvWriter(const std::filesystem::path& path) : format_(path.string()), file_(path) {
-    file_.write(ReferenceRowFormat::header());
-  }
-  /// One frame: optical clock time (s), rigid-body rotations (body → lab; NaN = occluded), pedal (m).
-  void add(double time, const Mat3<double>& thigh, const Mat3<double>& shank, const Vec3<double>& pedal) {
-    format_.append(file_.buffer(), time, thigh, shank, pedal);
-    file_.flushIfFull();
-  }
-  std::size_t size() const { return format_.count(); }
-  void commit() { file_.commit(); }
-
-private:
-  ReferenceRowFormat format_;
-  csvtext::AtomicFileWriter file_;
-};
+/// file writeReferenceCsv() writes for the same frames (csvtext::RowFileWriter):
+///
+///     ReferenceCsvWriter w(path);
+///     w.add(time, thigh, shank, pedal);   // per frame: optical clock (s), rotations (NaN = occluded), pedal (m)
+///     w.commit();
+using ReferenceCsvWriter = csvtext::RowFileWriter<ReferenceRowFormat>;
 
 /// Parses the text of reference.csv; the header must name the 22 columns in order.
 /// Errors name `file`, the line and the column, with the offending field escaped.
