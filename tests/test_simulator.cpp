@@ -654,9 +654,12 @@ TEST_CASE("writeSession into an existing non-empty directory refuses, or replace
   CHECK(!fs::exists(dir / "notes.txt"));
   CHECK(slurp(dir / "truth.json").find("imujoint-sim-truth-1") != std::string::npos);
   CHECK(fs::exists(dir / "alignment" / "reference.csv"));
+  // only this directory's staging and old copies: other tests write sessions beside it at the same time
   for (const auto& e : fs::directory_iterator(dir.parent_path())) {
-    CHECK(e.path().filename().string().find(".partial-") == std::string::npos);
-    CHECK(e.path().filename().string().find(".old-") == std::string::npos);
+    const std::string name = e.path().filename().string();
+    if (name.rfind(dir.filename().string() + ".", 0) != 0) continue;
+    CHECK(name.find(".partial-") == std::string::npos);
+    CHECK(name.find(".old-") == std::string::npos);
   }
 }
 
