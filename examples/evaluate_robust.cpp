@@ -11,7 +11,8 @@
 //   name=value        override a RobustEskfParams field (tauAcc, tauAccRest, referenceDamping,
 //                     tauDrift, scaleTime, scaleRate, scaleLimit, restGyroThreshold,
 //                     restAccThreshold, restMinTime, tauRest, tauTremor, offsetSigma,
-//                     offsetRandomWalk, restNoiseFloor; SI units: s, rad/s, m/s²)
+//                     offsetRandomWalk, restNoiseFloor; SI units: s, rad/s, m/s²;
+//                     restRestart: 0 or 1)
 //
 // Box-averaged decimation by d: each kept sample is the mean of the d gyro and
 // accelerometer samples ending at it (what an IMU's anti-alias filter does at a
@@ -67,6 +68,11 @@ bool setParam(Params& p, const std::string& name, double v) {
       *fields[k] = v;
       return true;
     }
+  if (name == "restRestart") {
+    IMUJOINT_CHECK(v == 0 || v == 1, "evaluate_robust: restRestart = ", v, "; expected 0 or 1");
+    p.restRestart = v != 0;
+    return true;
+  }
   return false;
 }
 

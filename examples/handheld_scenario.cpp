@@ -3,7 +3,8 @@
 // (sim/handheld_scenario.hpp: rest in the hand with tremor 1-5 °/s and sway, gyro offset
 // 0.5-1 °/s per axis, three holds of 2-10 s between movements, 100 Hz). Prints per seed the
 // largest up-axis error (deg) against the truth in each phase, and the bounds.
-// Environment overrides for the ablations in docs/robust-eskf.md: SCALE_TIME, TAU_DRIFT, REST_MIN, TAU_ACC (s).
+// Environment overrides for the ablations in docs/robust-eskf.md: SCALE_TIME, TAU_DRIFT, REST_MIN, TAU_ACC (s),
+// REST_RESTART (0 or 1).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   if (const char* v = std::getenv("TAU_DRIFT")) params.tauDrift = std::atof(v);
   if (const char* v = std::getenv("REST_MIN")) params.restMinTime = std::atof(v);
   if (const char* v = std::getenv("TAU_ACC")) params.tauAcc = std::atof(v);
+  if (const char* v = std::getenv("REST_RESTART")) params.restRestart = std::atoi(v) != 0;
   OfflineSmootherd::Params offParams;
   offParams.online = params;
   std::printf("| seed | online, first 0.25 s | online, 0.25 s on | online, rest after 5 s | online, holds | "

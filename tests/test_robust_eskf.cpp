@@ -397,3 +397,63 @@ TEST_CASE_TEMPLATE("a hand-held movement right after rest is not learnt as gyro 
   });
   CHECK(worst <= 1.0);
 }
+
+namespace {
+
+/// 11 s at 100 Hz: 5 s at rest (offset (0.5, -0.8, 1.2) °/s), in 2 s a minimum-jerk turn of 30° about the
+/// horizontal body axis (1, 1, 0)/√2 with a minimum-jerk displacement `displacement` (global, m), then a hold;
+/// noise as in the stationary test. Each sample is the mean over the interval that ends at its stamp (the
+/// sample convention): the accelerometer's linear part is (v(t_k) - v(t_k-1))/Ts, exact, so the movement's
+/// mean acceleration is exactly zero. Returns the tilt error (deg) at the first sample of the rest after the
+/// movement (NaN if rest never returns).
+template <class S>
+double tiltWhenRestReturns(const RobustEskfParams<S>& params, const Eigen::Vector3d& displacement) {
+  const double ts = 0.01, duration = 2, turn = 30 * kRadPerDeg;
+  const Eigen::Vector3d offset = Eigen::Vector3d(0.5, -0.8, 1.2) * kRadPerDeg;
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized();
+  std::mt19937 rng(46);
+  std::normal_distribution<double> gyroNoise(0.0, 0.1 * kRadPerDeg), accNoise(0.0, 0.02);
+  RobustEskf<S> f(params, S(ts));
+  auto phase = [&](double t) { return std::clamp((t - 5) / duration, 0.0, 1.0); };
+  auto shape = [](double u) { return u * u * u * (10 - 15 * u + 6 * u * u); };          // minimum jerk, 0..1
+  auto shapeRate = [](double u) { return 30 * u * u * (1 - u) * (1 - u); };            // its derivative
+  Eigen::Vector3d velocityBefore = Eigen::Vector3d::Zero();
+  bool moved = false;
+  for (int i = 0; i < 1100; ++i) {
+    const double t = i * ts;
+    // truth: the angle is turn·shape, so the interval's mean rate is the angle step over ts
+    const double anglePrev = turn * shape(phase(t - ts)), angle = turn * shape(phase(t));
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(angle, axis)), qMid(Eigen::AngleAxisd((angle + anglePrev) / 2, axis));
+    const Eigen::Vector3d velocity = displacement * shapeRate(phase(t)) / duration;
+    const Eigen::Vector3d linear = (velocity - velocityBefore) / ts;
+    velocityBefore = velocity;
+    const Eigen::Vector3d gyro = (angle - anglePrev) / ts * axis + offset + test::draw3(gyroNoise, rng);
+    const Eigen::Vector3d acc = qMid.conjugate() * (linear + Eigen::Vector3d(0, 0, kG)) + test::draw3(accNoise, rng);
+    const bool wasRest = f.rest();
+    f.update(gyro.cast<S>(), acc.cast<S>());
+    if (t > 5) moved = moved || !f.rest();
+    if (moved && f.rest() && !wasRest) return angleDeg(f.up(), upInBody(q));
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("the rest after a movement restarts the reference from its still window: the low-pass's leak is gone",
+                   S, float, double) {
+  // A hand-held movement of 30° and (0.3, 0.2, 0) m in 2 s between two rests. The reference's low-pass lets part
+  // of the movement's linear acceleration through (at its rest gain until rest ends, about 0.3 s into the turn,
+  // then at its motion gain), and without the restart that fades only at tauAccRest once rest is declared again.
+  // The still window's mean accelerometer has no linear acceleration, so at the first sample of the new rest
+  // the tilt keeps only the window's own error: the drift of I by the offset's error since the first rest
+  // (0.1 °/s / sqrt(400) = 0.005 °/s over 4-5 s) and the accelerometer noise over the window (0.02 m/s² /
+  // sqrt(100) / g = 0.012°), 0.03° together; bound 0.1°.
+  const Eigen::Vector3d displacement(0.3, 0.2, 0);
+  RobustEskfParams<S> params;
+  const double restarted = tiltWhenRestReturns<S>(params, displacement);
+  params.restRestart = false;
+  const double lowPassOnly = tiltWhenRestReturns<S>(params, displacement);
+  CAPTURE(restarted);
+  MESSAGE("tilt error when rest returns: ", restarted, " deg restarted, ", lowPassOnly, " deg without the restart");
+  CHECK(restarted <= 0.1);
+}

@@ -38,6 +38,11 @@
 ///     drift rate (4a), and what the still window may teach the strapdown before
 ///     rest is declared (1); when rest ends, the measurements of its last
 ///     tauRest..2·tauRest are dropped (they may hold the movement's first turn).
+///     When a rest begins, the reference restarts from the still window's mean
+///     accelerometer in I, as the offset does from its mean gyro: the window's
+///     mean acceleration is zero, where the reference still holds the linear
+///     acceleration its low-pass let through (about ωc² times the movement's
+///     last displacement: 0.5-1° after a hand movement of 0.3 m).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -123,6 +128,8 @@ public:
     Scalar gyroNoiseVar = Scalar(0);                ///< (rad/s)² per axis: raw gyro about its low-pass
     Vec3<Scalar> stillSum = Vec3<Scalar>::Zero();   ///< sum of the raw gyro over the current still window, rad/s
     Scalar stillCount = Scalar(0);                  ///< samples in it
+    Vec3<Scalar> stillAccI = Vec3<Scalar>::Zero();  ///< m/s², mean accelerometer in I over the current still window
+    bool restSeen = false;                          ///< a rest has been declared since the start
     Scalar restTime = Scalar(0);                    ///< [s] time both deviations stayed below threshold
     Scalar motionTime = Scalar(0);                  ///< [s] time in motion (with a reference) since the last rest
     Vec3<Scalar> angularVelocity = Vec3<Scalar>::Zero();  ///< rad/s, the corrected rate integrated in the last step
@@ -317,12 +324,18 @@ private:
     if (still) {
       s.stillSum += gyro;
       s.stillCount += Scalar(1);
+      s.stillAccI += (accI - s.stillAccI) / s.stillCount;
     } else {
       s.stillSum.setZero();
       s.stillCount = Scalar(0);
+      s.stillAccI.setZero();
     }
     const bool wasRest = s.rest;
     s.rest = s.restTime >= params_.restMinTime && s.stillCount > Scalar(0);
+    if (s.rest && !wasRest) {
+      if (s.restSeen && params_.restRestart) restartReference();
+      s.restSeen = true;
+    }
     s.offsetVariance += offsetProcess_;
     checkpointOffset(wasRest);
     if (s.rest) {
@@ -339,6 +352,20 @@ private:
       s.gyroBias += gain * (y - s.gyroBias);
       s.offsetVariance *= Scalar(1) - gain;
     }
+  }
+
+  /// At the first sample of a rest (not the first rest: before it the offset was unknown and I drifted
+  /// through the window), the reference restarts from the still window's mean accelerometer in I and the
+  /// tilt follows at once (step 3 of this sample has passed). Nothing is learnt from this turn of q_E: it
+  /// removes what the low-pass let through, not a gyro error.
+  void restartReference() {
+    State& s = state_;
+    if (!(s.stillAccI.squaredNorm() > Scalar(0))) return;
+    s.gravityI = s.stillAccI;
+    s.gravityStep.setZero();
+    const Vec3<Scalar> up = s.qE * s.gravityI;
+    s.qE = detail::tiltToUp<Scalar>(up.normalized()) * s.qE;
+    detail::renormalise(s.qE);
   }
 
   /// The offset the strapdown (step 1) subtracts. While the sensor is still but rest is not declared yet

@@ -62,6 +62,12 @@ struct RobustEskfParams {
   Scalar offsetRandomWalk = Scalar(0.01 * kRadPerDeg);
   /// [rad/s] floor of the gyro noise standard deviation used by the rest measurement. Default 0.05 °/s.
   Scalar restNoiseFloor = Scalar(0.05 * kRadPerDeg);
+  /// When a rest begins (after the first), the gravity reference restarts from the mean accelerometer in I
+  /// over the rest's still window, as the offset takes the window's mean gyro: the window's mean
+  /// acceleration is zero (the sensor was still), where the reference still holds the linear acceleration
+  /// its low-pass let through during the movement. false: the reference only converges at tauAccRest.
+  /// Default true.
+  bool restRestart = true;
 
   void validate() const {
     checkPositive(tauAcc, "tauAcc", " s");
