@@ -266,3 +266,130 @@ TEST_CASE("windowMean rejects a window that does not fit") {
                        Error);
   CHECK_THROWS_WITH_AS(windowVariance(s, 0, 0), doctest::Contains("window length 0, expected >= 1"), Error);
 }
+
+// ---------------------------------------------------------------------------
+// Accelerometer offset and scale from still poses (calibration/accelerometer_calibration.hpp).
+
+namespace {
+
+/// Four poses like the alignment recording's: state 0 and three holds turned 40-90° about different
+/// axes; truth offset b, per-axis scale 1 + k and gravity g_0 in the body frame at pose 0.
+struct Poses {
+  std::vector<Eigen::Matrix3d> rotation;
+  Eigen::Vector3d g0{2.1, -3.4, 8.9}, offset{0.12, -0.17, 0.09}, scaleError{0.004, -0.003, 0.002};
+  Poses() {
+    rotation.push_back(Eigen::Matrix3d::Identity());
+    rotation.push_back(Eigen::AngleAxisd(0.9, Eigen::Vector3d(1, 0.2, 0).normalized()).toRotationMatrix());
+    rotation.push_back(Eigen::AngleAxisd(1.3, Eigen::Vector3d(0.1, 1, 0.3).normalized()).toRotationMatrix());
+    rotation.push_back(Eigen::AngleAxisd(0.8, Eigen::Vector3d(0.3, -0.2, 1).normalized()).toRotationMatrix());
+    g0 = g0.normalized() * 9.81;
+  }
+  /// f_s = (1 + k)∘(A_sᵀ·g_0) + b
+  Eigen::Vector3d force(std::size_t s) const {
+    return (Eigen::Vector3d::Ones() + scaleError).cwiseProduct(rotation[s].transpose() * g0) + offset;
+  }
+};
+
+template <class S>
+std::vector<Mat3<S>> castAll(const std::vector<Eigen::Matrix3d>& r) {
+  std::vector<Mat3<S>> out;
+  for (const auto& m : r) out.push_back(m.cast<S>());
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("accelerometer calibration: exact poses give the offset exactly and the scale up to its common part", S,
+                   float, double) {
+  // The scale common to the three axes is one unknown with |g_0| (no local gravity is assumed), so the
+  // estimate is (1 + k)/(1 + mean k); the offset is determined whole. The scale prior pulls k towards 0 by
+  // its weight against the data's: with errors of 1e-7 m/s² that pull is below rounding.
+  const Poses p;
+  std::vector<Vec3<S>> f;
+  for (std::size_t s = 0; s < p.rotation.size(); ++s) f.push_back(p.force(s).cast<S>());
+  const std::vector<S> sigma(p.rotation.size(), S(1e-7));
+  const AccelerometerCalibration<S> c = estimateAccelerometerCalibration(f, castAll<S>(p.rotation), sigma);
+  REQUIRE(c.usable);
+  IMUJOINT_CHECK_NEAR(c.offset.template cast<double>(), p.offset, tol<S>(1e-9, 2e-4));
+  const Eigen::Vector3d relativeScale = (Eigen::Vector3d::Ones() + p.scaleError) / (1 + p.scaleError.mean());
+  IMUJOINT_CHECK_NEAR(c.scale.template cast<double>(), relativeScale, tol<S>(1e-9, 2e-5));
+  CHECK(double(c.residual) <= tol<S>(1e-9, 1e-4));
+  // applying it turns every pose's reading into gravity of one magnitude
+  for (std::size_t s = 0; s < p.rotation.size(); ++s) {
+    const double magnitude = c.apply(f[s]).template cast<double>().norm();
+    CHECK(std::abs(magnitude - 9.81 * (1 + p.scaleError.mean())) <= tol<S>(1e-9, 1e-3));
+  }
+}
+
+TEST_CASE("accelerometer calibration: with noise the offset's error is what its predicted sigma says") {
+  // 200 draws of white noise of 0.005 m/s² on each pose's mean: the RMS per axis of the offset's error over
+  // the draws must match offsetSigma (a chi-square over 600 values: within 15 %).
+  const Poses p;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0.0, 0.005);
+  double sum = 0, predicted = 0;
+  const int draws = 200;
+  for (int d = 0; d < draws; ++d) {
+    std::vector<Vec3<double>> f;
+    for (std::size_t s = 0; s < p.rotation.size(); ++s) f.push_back(p.force(s) + test::draw3(n, rng));
+    const auto c = estimateAccelerometerCalibration(f, p.rotation, std::vector<double>(4, 0.005));
+    REQUIRE(c.usable);
+    sum += (c.offset - p.offset).squaredNorm() / 3;
+    predicted = c.offsetSigma;
+  }
+  const double rms = std::sqrt(sum / draws);
+  CAPTURE(rms);
+  CAPTURE(predicted);
+  CHECK(rms >= 0.85 * predicted);
+  CHECK(rms <= 1.15 * predicted);
+}
+
+TEST_CASE("accelerometer calibration: poses turned about one axis do not determine the offset: refused, identity") {
+  // Along the common axis h every pose reads (1 + k_h)·(g_0·h) + b_h: b_h cannot be told from g_0·h.
+  Poses p;
+  const Eigen::Vector3d h = Eigen::Vector3d(1, 0.2, 0).normalized();
+  for (std::size_t s = 1; s < p.rotation.size(); ++s) p.rotation[s] = Eigen::AngleAxisd(0.5 * double(s), h).toRotationMatrix();
+  std::vector<Vec3<double>> f;
+  for (std::size_t s = 0; s < p.rotation.size(); ++s) f.push_back(p.force(s));
+  const auto c = estimateAccelerometerCalibration(f, p.rotation, std::vector<double>(4, 0.002));
+  CHECK_FALSE(c.usable);
+  CHECK(c.isIdentity());
+  CHECK(c.note.find("do not determine") != std::string::npos);
+}
+
+TEST_CASE("accelerometer calibration: an implausible offset is refused") {
+  Poses p;
+  p.offset = Eigen::Vector3d(3, 0, 0);  // 0.3 g: the poses were not still, or the rotations are wrong
+  std::vector<Vec3<double>> f;
+  for (std::size_t s = 0; s < p.rotation.size(); ++s) f.push_back(p.force(s));
+  const auto c = estimateAccelerometerCalibration(f, p.rotation, std::vector<double>(4, 0.002));
+  CHECK_FALSE(c.usable);
+  CHECK(c.isIdentity());
+  CHECK(c.note.find("implausible") != std::string::npos);
+}
+
+TEST_CASE("accelerometer calibration: bad input is rejected with what, where and what was expected") {
+  const Poses p;
+  std::vector<Vec3<double>> f;
+  for (std::size_t s = 0; s < p.rotation.size(); ++s) f.push_back(p.force(s));
+  const std::vector<double> sigma(4, 0.002);
+  CHECK_THROWS_WITH_AS(estimateAccelerometerCalibration(std::vector<Vec3<double>>(f.begin(), f.begin() + 2),
+                                                        std::vector<Eigen::Matrix3d>(p.rotation.begin(), p.rotation.begin() + 2),
+                                                        std::vector<double>(2, 0.002)),
+                       doctest::Contains("expected at least 3"), Error);
+  CHECK_THROWS_WITH_AS(estimateAccelerometerCalibration(f, p.rotation, std::vector<double>(3, 0.002)),
+                       doctest::Contains("one of each per pose"), Error);
+  auto bad = f;
+  bad[2].x() = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH_AS(estimateAccelerometerCalibration(bad, p.rotation, sigma), doctest::Contains("force of pose 2"), Error);
+  auto notRotation = p.rotation;
+  notRotation[1] *= 1.1;
+  CHECK_THROWS_WITH_AS(estimateAccelerometerCalibration(f, notRotation, sigma), doctest::Contains("rotation of pose 1"), Error);
+  auto zeroSigma = sigma;
+  zeroSigma[3] = 0;
+  CHECK_THROWS_WITH_AS(estimateAccelerometerCalibration(f, p.rotation, zeroSigma), doctest::Contains("sigma of pose 3"), Error);
+  AccelerometerCalibrationParams params;
+  params.scalePriorSigma = -1;
+  CHECK_THROWS_WITH_AS(estimateAccelerometerCalibration(f, p.rotation, sigma, params), doctest::Contains("scalePriorSigma"),
+                       Error);
+}

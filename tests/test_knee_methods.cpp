@@ -3,12 +3,14 @@
 // set to exactly 10 ms with no start delay, so the four streams already share
 // one 100 Hz grid and no resampling is involved (the resampler is tested on its
 // own): what is measured here is the methods themselves.
+#include <imujoint/io.hpp>
 #include <imujoint/pipeline.hpp>
 #include <imujoint/sim.hpp>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <future>
 #include <vector>
 
@@ -233,4 +235,48 @@ TEST_CASE("a 2-hour session streamed pair by pair: every angle after the station
   const double rms = std::sqrt(squares / double(counted));
   MESSAGE("2-hour stream: RMS error against the true IMU-frame knee angle over the last 10 minutes ", rms, " deg");
   CHECK(rms <= 1.5);  // the issue's bound for the robust angle
+}
+
+TEST_CASE("the accelerometers calibrated from the alignment recording: robust as close as with the true calibration") {
+  // An accelerometer offset (here up to 0.02 g per axis) reads as tilt, and the knee angle takes the
+  // difference of the two sensors' tilts: per seed up to 1.5° of mean per-cycle error. The alignment
+  // recording's still poses give each offset to its predicted error sigma (m/s², per axis); the knee angle
+  // with that calibration must then be within the tilt those errors make, 3·(sigma_thigh + sigma_shank)/g
+  // rad, of the knee angle with the simulator's true calibration (offset and scale), and within the issue's
+  // 1.5°.
+  for (std::uint64_t seed : {9u, 10u, 11u, 12u}) {
+    CAPTURE(seed);
+    sim::SessionParams p;
+    p.protocol.pedallingMinutes = 5.0;
+    p.clock = sim::ClockParams::fixedGrid(10);
+    const auto dir = std::filesystem::temp_directory_path() / ("imujoint_knee_calibration_" + std::to_string(seed));
+    std::filesystem::remove_all(dir);
+    sim::writeSimulatedSession(p, seed, dir);
+    const AlignmentEstimate e =
+        estimateMisalignment(io::readSynchronisedSession(dir / "alignment"),
+                             io::fillReferenceGaps(io::readReferenceCsv(dir / "alignment" / "reference.csv")).table);
+    std::filesystem::remove_all(dir);
+    REQUIRE(e.thighAccelerometer.usable);
+    REQUIRE(e.shankAccelerometer.usable);
+    const sim::Session s = sim::simulate(p, seed);  // the same session, in memory, with its truth
+    const TwoImuRecording r = recordingOf(s);
+    KneeMethodsParams estimated, truth;
+    estimated.thighAccelerometer = e.thighAccelerometer;
+    estimated.shankAccelerometer = e.shankAccelerometer;
+    truth.thighAccelerometer.offset = s.truth.thigh.accOffset;
+    truth.thighAccelerometer.scale = s.truth.thigh.accScale;
+    truth.shankAccelerometer.offset = s.truth.shank.accOffset;
+    truth.shankAccelerometer.scale = s.truth.shank.accScale;
+    const KneeMethodAngles raw = kneeMethodAngles(r), a = kneeMethodAngles(r, estimated), t = kneeMethodAngles(r, truth);
+    const Eigen::Index from = a.windows.ns.end();
+    const double uncalibrated = meanCycleRmse(raw.robustDeg, s, from), calibrated = meanCycleRmse(a.robustDeg, s, from),
+                 ideal = meanCycleRmse(t.robustDeg, s, from);
+    const double bound = 3 * (e.thighAccelerometer.offsetSigma + e.shankAccelerometer.offsetSigma) / kGravity * kDegPerRad;
+    MESSAGE("seed ", seed, ": robust ", uncalibrated, " deg uncalibrated, ", calibrated, " calibrated, ", ideal,
+            " with the true calibration (bound on the difference ", bound, ")");
+    CHECK(std::abs(calibrated - ideal) <= bound);
+    CHECK(calibrated <= 1.5);
+    // the paper's methods read the accelerometer as recorded
+    CHECK(a.detrendDeg.tail(a.detrendDeg.size() - from).isApprox(raw.detrendDeg.tail(raw.detrendDeg.size() - from)));
+  }
 }

@@ -158,6 +158,9 @@ namespace {
 /// Each body's misalignment error against the simulator's truth (deg) and the estimate's own predicted RMS.
 struct MisalignmentCheck {
   double thigh, shank, thighPredicted, shankPredicted;
+  /// each accelerometer's offset error (m/s², RMS per axis) against the truth, and the estimate's sigma
+  double thighAcc = 0, shankAcc = 0;
+  AccelerometerCalibration<double> thighAccelerometer, shankAccelerometer;
   double worst() const { return std::max(thigh, shank); }
 };
 
@@ -173,7 +176,14 @@ MisalignmentCheck checkMisalignment(const sim::SessionParams& p, std::uint64_t s
   const AlignmentEstimate e = estimateMisalignment(imu, ref, ap);
   const double thigh = rotationAngle(Mat3<double>(e.thigh.rotation.transpose() * s.truth.thigh.misalignment));
   const double shank = rotationAngle(Mat3<double>(e.shank.rotation.transpose() * s.truth.shank.misalignment));
-  return {thigh * kDegPerRad, shank * kDegPerRad, e.thighUncertaintyDeg, e.shankUncertaintyDeg};
+  return {thigh * kDegPerRad,
+          shank * kDegPerRad,
+          e.thighUncertaintyDeg,
+          e.shankUncertaintyDeg,
+          std::sqrt((e.thighAccelerometer.offset - s.truth.thigh.accOffset).squaredNorm() / 3),
+          std::sqrt((e.shankAccelerometer.offset - s.truth.shank.accOffset).squaredNorm() / 3),
+          e.thighAccelerometer,
+          e.shankAccelerometer};
 }
 
 double misalignmentErrorDeg(const sim::SessionParams& p, std::uint64_t seed, bool bruteForce = false) {
@@ -230,4 +240,30 @@ TEST_CASE("alignment recording: each misalignment error is what the estimate's o
   MESSAGE("mean (error/predicted)^2 over ", bodies, " bodies: ", calibration);
   CHECK(calibration >= 1.0 / 3.0);
   CHECK(calibration <= 3.0);
+}
+
+TEST_CASE("alignment recording: each accelerometer's offset is recovered from the still poses within its predicted error") {
+  // The simulator draws each accelerometer's offset uniform in ±0.02 g per axis (up to 0.34 m/s²) and its scale
+  // in ±0.5 %; the same devices record the trial. The four still poses (state 0 and three holds 40-90° about
+  // random axes) determine both; the predicted error comes from the readings' spread and the gyro's noise
+  // measured in the recording (it leaves out nothing it knows of, so it may only be conservative: an error
+  // beyond 3 of it would be a < 0.3 % event).
+  sim::SessionParams p;
+  p.protocol.pedallingMinutes = 0.2;
+  double errorSquares = 0, predictedSquares = 0;
+  for (std::uint64_t seed = 31; seed <= 40; ++seed) {
+    const MisalignmentCheck c = checkMisalignment(p, seed);
+    for (const auto& [error, cal] : {std::pair{c.thighAcc, &c.thighAccelerometer}, std::pair{c.shankAcc, &c.shankAccelerometer}}) {
+      CAPTURE(seed);
+      REQUIRE(cal->usable);
+      MESSAGE("seed ", seed, ": accelerometer offset error ", error, " m/s^2 (predicted ", cal->offsetSigma, ")");
+      CHECK(error <= 3.0 * cal->offsetSigma);
+      errorSquares += error * error;
+      predictedSquares += cal->offsetSigma * cal->offsetSigma;
+    }
+  }
+  const double rms = std::sqrt(errorSquares / 20), predicted = std::sqrt(predictedSquares / 20);
+  MESSAGE("RMS offset error over 20 accelerometers: ", rms, " m/s^2, predicted ", predicted,
+          " (the offsets themselves: 0.113 m/s^2 RMS)");
+  CHECK(rms <= predicted);  // conservative, not optimistic, over the 20
 }

@@ -59,8 +59,9 @@ void addAlignCommand(CLI::App& app) {
       };
     const AlignmentEstimate e = estimateMisalignment(imu, io::fillReferenceGaps(io::readReferenceCsv(reference)).table, p);
     const char* method = o->bruteForce ? "brute-force" : "closed-form";
-    const nlohmann::json j{{"thigh", misalignmentJson(e.thigh, method, e.thighUncertaintyDeg, e.thighGyroGain)},
-                           {"shank", misalignmentJson(e.shank, method, e.shankUncertaintyDeg, e.shankGyroGain)}};
+    const nlohmann::json j{
+        {"thigh", misalignmentJson(e.thigh, method, e.thighUncertaintyDeg, e.thighGyroGain, e.thighAccelerometer)},
+        {"shank", misalignmentJson(e.shank, method, e.shankUncertaintyDeg, e.shankGyroGain, e.shankAccelerometer)}};
     io::csvtext::writeFileAtomically(o->out, j.dump(2) + "\n");
     if (!o->quiet)
       std::printf("misalignment: thigh %.3f ± %.3f deg, shank %.3f ± %.3f deg (%s, ± the predicted RMS error; "
@@ -74,6 +75,15 @@ void addAlignCommand(CLI::App& app) {
                      "align: note: the %s misalignment is uncertain by %.3f deg (RMS); turns about more different "
                      "axes, or more holds, would determine it better\n",
                      body, uncertainty);
+    for (const auto& [body, c] : {std::pair{"thigh", &e.thighAccelerometer}, std::pair{"shank", &e.shankAccelerometer}}) {
+      if (o->quiet) break;
+      if (c->usable)
+        std::printf("accelerometer: %s offset (%.3f, %.3f, %.3f) ± %.3f m/s^2, scale (%.4f, %.4f, %.4f) from the "
+                    "still poses (knee applies it to the robust method)\n",
+                    body, c->offset.x(), c->offset.y(), c->offset.z(), c->offsetSigma, c->scale.x(), c->scale.y(), c->scale.z());
+      else
+        std::fprintf(stderr, "align: note: %s accelerometer not calibrated: %s\n", body, c->note.c_str());
+    }
   });
 }
 

@@ -52,10 +52,22 @@ struct KneeInputs {
 struct Misalignments {
   Mat3<double> thigh = Mat3<double>::Identity(), shank = Mat3<double>::Identity();
   std::string source = "none";
+  /// Each accelerometer's calibration from the same recording (identity when the file has none).
+  AccelerometerCalibration<double> thighAccelerometer{}, shankAccelerometer{};
 };
 
+/// misalignment.json's "accelerometer" object of one body: the calibration when it was usable, else why not.
+inline nlohmann::json accelerometerJson(const AccelerometerCalibration<double>& c) {
+  if (!c.usable) return {{"applied", false}, {"note", c.note}};
+  return {{"applied", true},
+          {"offset_m_s2", {c.offset.x(), c.offset.y(), c.offset.z()}},
+          {"scale", {c.scale.x(), c.scale.y(), c.scale.z()}},
+          {"offset_sd_m_s2", c.offsetSigma},
+          {"residual_m_s2", c.residual}};
+}
+
 inline nlohmann::json misalignmentJson(const MisalignmentResult<double>& r, const char* method, double uncertaintyDeg,
-                                       const Vec3<double>& gyroGain) {
+                                       const Vec3<double>& gyroGain, const AccelerometerCalibration<double>& accelerometer) {
   nlohmann::json rot = nlohmann::json::array();
   for (int i = 0; i < 3; ++i) rot.push_back({r.rotation(i, 0), r.rotation(i, 1), r.rotation(i, 2)});
   nlohmann::json j{{"rotation", rot},
@@ -63,7 +75,8 @@ inline nlohmann::json misalignmentJson(const MisalignmentResult<double>& r, cons
                    {"residual", r.residual},
                    {"method", method},
                    {"uncertainty_deg", uncertaintyDeg},
-                   {"gyro_gain", {gyroGain.x(), gyroGain.y(), gyroGain.z()}}};
+                   {"gyro_gain", {gyroGain.x(), gyroGain.y(), gyroGain.z()}},
+                   {"accelerometer", accelerometerJson(accelerometer)}};
   if (!r.warning.empty()) j["warning"] = r.warning;
   return j;
 }
@@ -95,6 +108,27 @@ inline Misalignments readMisalignment(const std::filesystem::path& path) {
     }
     IMUJOINT_CHECK((out.transpose() * out - Mat3<double>::Identity()).norm() <= 1e-3 && out.determinant() > 0,
                    path.string(), ": ", body, ".rotation is not a rotation matrix (RᵀR = I, det R = 1 within 1e-3)");
+    // optional (files of earlier versions have none): the accelerometer calibration, when applied
+    if (!j[body].contains("accelerometer")) continue;
+    const nlohmann::json& a = j[body]["accelerometer"];
+    IMUJOINT_CHECK(a.is_object() && a.contains("applied") && a["applied"].is_boolean(), path.string(), ": ", body,
+                   ".accelerometer: expected {\"applied\": true|false, ...}");
+    if (!a["applied"].get<bool>()) continue;
+    AccelerometerCalibration<double>& cal = std::string(body) == "thigh" ? m.thighAccelerometer : m.shankAccelerometer;
+    for (const char* field : {"offset_m_s2", "scale"}) {
+      IMUJOINT_CHECK(a.contains(field) && a[field].is_array() && a[field].size() == 3, path.string(), ": ", body,
+                     ".accelerometer.", field, ": expected 3 numbers");
+      Vec3<double>& v = std::string(field) == "scale" ? cal.scale : cal.offset;
+      for (std::size_t k = 0; k < 3; ++k) {
+        IMUJOINT_CHECK(a[field][k].is_number(), path.string(), ": ", body, ".accelerometer.", field, "[", k,
+                       "]: expected a number");
+        v(static_cast<Eigen::Index>(k)) = a[field][k].get<double>();
+      }
+    }
+    IMUJOINT_CHECK(cal.offset.allFinite() && cal.offset.norm() <= 20.0 && (cal.scale.array() > 0.5).all() &&
+                       (cal.scale.array() < 2.0).all(),
+                   path.string(), ": ", body, ".accelerometer: offset (m/s^2) must be finite and below 20, scale within (0.5, 2)");
+    if (a.contains("offset_sd_m_s2") && a["offset_sd_m_s2"].is_number()) cal.offsetSigma = a["offset_sd_m_s2"].get<double>();
   }
   return m;
 }
@@ -125,23 +159,37 @@ inline KneeResult runKnee(const KneeInputs& in) {
   rec.thighGyro = r.grid.thighGyro;
   rec.shankAcc = r.grid.shankAcc;
   rec.shankGyro = r.grid.shankGyro;
+  // The misalignment and the accelerometers' calibration first: the robust method reads the calibrated
+  // accelerometers (same devices in the alignment recording and the trial).
+  if (in.misalignment) {
+    r.misalignment = readMisalignment(*in.misalignment);
+  } else if (in.alignmentDir) {
+    const AlignmentEstimate e =
+        estimateMisalignment(io::readSynchronisedSession(*in.alignmentDir),
+                             io::fillReferenceGaps(io::readReferenceCsv(*in.alignmentDir / "reference.csv")).table);
+    r.misalignment = {e.thigh.rotation, e.shank.rotation, in.alignmentDir->string() + " (closed form)",
+                      e.thighAccelerometer, e.shankAccelerometer};
+  }
+  KneeMethodsParams kp;
+  for (const char* body : {"thigh", "shank"}) {
+    const bool thigh = std::string(body) == "thigh";
+    const AccelerometerCalibration<double>& c = thigh ? r.misalignment.thighAccelerometer : r.misalignment.shankAccelerometer;
+    if (!c.usable || c.isIdentity()) continue;
+    (thigh ? kp.thighAccelerometer : kp.shankAccelerometer) = c;
+    char numbers[160];
+    std::snprintf(numbers, sizeof numbers, ": offset (%.3f, %.3f, %.3f) m/s^2, scale (%.4f, %.4f, %.4f), for the robust method",
+                  c.offset.x(), c.offset.y(), c.offset.z(), c.scale.x(), c.scale.y(), c.scale.z());
+    r.notes.push_back(std::string(body) + " accelerometer calibrated from " + r.misalignment.source + numbers);
+  }
   // the two IMUs' filters on two threads (the library runs them in sequence unless told otherwise)
-  r.angles = kneeMethodAngles(rec, KneeMethodsParams{}, std::nullopt, [](auto&& thighJob, auto&& shankJob) {
+  r.angles = kneeMethodAngles(rec, kp, std::nullopt, [](auto&& thighJob, auto&& shankJob) {
     auto shank = std::async(std::launch::async, shankJob);
     thighJob();
     shank.get();
   });
   if (in.reference) {
-    if (in.misalignment) {
-      r.misalignment = readMisalignment(*in.misalignment);
-    } else if (in.alignmentDir) {
-      const AlignmentEstimate e =
-          estimateMisalignment(io::readSynchronisedSession(*in.alignmentDir),
-                               io::fillReferenceGaps(io::readReferenceCsv(*in.alignmentDir / "reference.csv")).table);
-      r.misalignment = {e.thigh.rotation, e.shank.rotation, in.alignmentDir->string() + " (closed form)"};
-    } else {
+    if (!in.misalignment && !in.alignmentDir)
       r.notes.push_back("no misalignment given (--misalignment or alignment/): the optical rotations are used as they are");
-    }
     const io::FilledReference ref = io::fillReferenceGaps(reference.get());
     for (const io::ReferenceGap& g : ref.gaps)
       r.notes.push_back(in.reference->string() + ": " + g.channel + " occluded for " + std::to_string(g.frames) +

@@ -19,6 +19,7 @@
 #include "imujoint/alignment/cross_correlation.hpp"
 #include "imujoint/alignment/held_states.hpp"
 #include "imujoint/alignment/misalignment_search.hpp"
+#include "imujoint/calibration/accelerometer_calibration.hpp"
 #include "imujoint/core/error.hpp"
 #include "imujoint/core/rotation.hpp"
 #include "imujoint/core/types.hpp"
@@ -44,6 +45,11 @@ struct AlignmentRecordingParams {
   /// (M·B·Mᵀ = A holds for products). The closed form and the gain estimate only: bruteForce keeps the paper's
   /// eq. 11–14. Default true.
   bool consecutiveSteps = true;
+  /// Estimate each accelerometer's offset and per-axis scale from the same still poses (state 0 and the
+  /// holds, rotations from the gain-corrected gyro; calibration/accelerometer_calibration.hpp): the same
+  /// devices record the trial, and an offset of 0.02 g reads as 1.1° of tilt. Default true.
+  bool estimateAccelerometer = true;
+  AccelerometerCalibrationParams accelerometer{};  ///< its prior and acceptance limits
   HeldStateParams holds{};        ///< hold detection (thresholds in rad/s and s)
   MisalignmentSearchParams search{};  ///< grid, refinement, progress callback
 };
@@ -62,6 +68,9 @@ struct AlignmentEstimate {
   /// sample) it is 0.016–0.15° on the simulated recordings, with the geometry of the turns; NaN when it cannot
   /// be computed.
   double thighUncertaintyDeg = 0.0, shankUncertaintyDeg = 0.0;
+  /// Each accelerometer's calibration from the still poses (identity, usable = false with a note, when
+  /// not estimated or refused).
+  AccelerometerCalibration<double> thighAccelerometer, shankAccelerometer;
 };
 
 namespace detail {
@@ -239,6 +248,70 @@ inline double rmsDeg(const Mat3<double>& covariance) {
   return std::isfinite(trace) ? std::sqrt(std::max(trace, 0.0)) * kDegPerRad : std::numeric_limits<double>::quiet_NaN();
 }
 
+/// The accelerometer calibration of one body from its held states: the mean reading over each hold's
+/// averaging window and the gain-corrected gyro rotation of each pose from state 0. Each mean's error per
+/// axis: the readings' spread over √count, and g times the rotation's error, which the gyro's noise sets:
+/// angle random walk σ_ω·√(Ts·T), T the time from state 0, and each hold's offset error σ_ω/√N times the
+/// time to the next hold (the offsets are measured in every hold), added in quadrature (σ_ω the gyro's
+/// spread in state 0's window, per axis, N its samples).
+template <class DA, class DG>
+AccelerometerCalibration<double> accelerometerFromHolds(const Series<double>& time, const Eigen::MatrixBase<DA>& acc,
+                                                        const Eigen::MatrixBase<DG>& gyro, double rateHz,
+                                                        const HeldStates<double>& states,
+                                                        const AccelerometerCalibrationParams& p) {
+  const std::size_t poses = states.holds.start.size();
+  // mean and spread (RMS per axis) of a series over hold s's window; count 0 when it has no finite sample
+  auto windowStats = [&](const auto& x, std::size_t s, Vec3<double>& mean, double& spread) {
+    Vec3<double> sum = Vec3<double>::Zero(), sq = Vec3<double>::Zero();
+    double count = 0;
+    for (Eigen::Index i = 0; i < time.size(); ++i) {
+      if (time(i) < states.holds.start[s] || time(i) > states.holds.end[s]) continue;
+      const Vec3<double> v = x.row(i).transpose().template cast<double>();
+      if (!v.allFinite()) continue;
+      sum += v;
+      sq += v.cwiseProduct(v);
+      count += 1;
+    }
+    if (count < 2) return 0.0;
+    mean = sum / count;
+    spread = std::sqrt(std::max(0.0, (sq / count - mean.cwiseProduct(mean)).sum() / 3.0));
+    return count;
+  };
+  AccelerometerCalibration<double> none;
+  none.usable = false;
+  Vec3<double> gyroMean;
+  double gyroSpread = 0;
+  const double gyroCount = poses > 0 ? windowStats(gyro, 0, gyroMean, gyroSpread) : 0.0;
+  if (gyroCount == 0 || poses < 3 || states.imu.size() + 1 < poses) {
+    none.note = "fewer than 3 still poses with samples";
+    return none;
+  }
+  const double ts = 1.0 / rateHz, t0 = 0.5 * (states.holds.start[0] + states.holds.end[0]);
+  std::vector<Vec3<double>> mean;
+  std::vector<Mat3<double>> rotation;
+  std::vector<double> sigma;
+  double offsetPart = 0, previous = t0;  // rad², the offsets' share of the rotation's error so far
+  for (std::size_t s = 0; s < poses; ++s) {
+    Vec3<double> m;
+    double spread = 0;
+    const double count = windowStats(acc, s, m, spread);
+    const double middle = 0.5 * (states.holds.start[s] + states.holds.end[s]);
+    offsetPart += gyroSpread * gyroSpread / gyroCount * (middle - previous) * (middle - previous);
+    previous = middle;
+    if (count == 0) continue;
+    const double t = std::max(0.0, middle - t0);
+    const double rotationError = std::sqrt(gyroSpread * gyroSpread * ts * t + offsetPart);
+    mean.push_back(m);
+    rotation.push_back(s == 0 ? Mat3<double>::Identity() : states.imu[s - 1]);
+    sigma.push_back(std::sqrt(spread * spread / count + kGravity * kGravity * rotationError * rotationError + 1e-12));
+  }
+  if (mean.size() < 3 || rotation.front() != Mat3<double>::Identity()) {
+    none.note = "fewer than 3 still poses with accelerometer samples";
+    return none;
+  }
+  return estimateAccelerometerCalibration(mean, rotation, sigma, p);
+}
+
 }  // namespace detail
 
 /// The misalignment of both bodies from an alignment recording. Throws
@@ -290,6 +363,15 @@ AlignmentEstimate estimateMisalignment(const Recording& imu, const Table& ref,
   };
   out.thigh = solve(out.thighStates);
   out.shank = solve(out.shankStates);
+  if (p.estimateAccelerometer) {
+    out.thighAccelerometer =
+        detail::accelerometerFromHolds(imu.time, imu.thighAcc, imu.thighGyro, imu.rateHz, out.thighStates, p.accelerometer);
+    out.shankAccelerometer =
+        detail::accelerometerFromHolds(imu.time, imu.shankAcc, imu.shankGyro, imu.rateHz, out.shankStates, p.accelerometer);
+  } else {
+    out.thighAccelerometer.usable = out.shankAccelerometer.usable = false;
+    out.thighAccelerometer.note = out.shankAccelerometer.note = "not estimated";
+  }
   return out;
 }
 

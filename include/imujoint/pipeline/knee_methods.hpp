@@ -23,6 +23,7 @@
 
 #include <Eigen/Core>
 
+#include "imujoint/calibration/accelerometer_calibration.hpp"
 #include "imujoint/calibration/windows.hpp"
 #include "imujoint/core/checks.hpp"
 #include "imujoint/core/error.hpp"
@@ -85,6 +86,10 @@ struct KneeMethodsParams {
   /// The robust method uses the whole recording (OfflineSmoother, the default for recorded
   /// sessions), or only the past (the online RobustEskf, as StreamingKneeAngle). Default true.
   bool robustOffline = true;
+  /// Each accelerometer's offset and scale (from the alignment recording's still poses:
+  /// estimateMisalignment), applied to the robust method's input only: the paper's two methods read
+  /// the accelerometer as recorded, as the paper does. Default identity (no correction).
+  AccelerometerCalibration<double> thighAccelerometer{}, shankAccelerometer{};
 
   void validate() const {
     IMUJOINT_CHECK(ncLength >= 2, "KneeMethodsParams.ncLength = ", ncLength, ", expected >= 2 samples");
@@ -92,6 +97,11 @@ struct KneeMethodsParams {
                    ", expected >= 1");
     stable.validate();
     robust.validate();
+    for (const AccelerometerCalibration<double>* c : {&thighAccelerometer, &shankAccelerometer})
+      IMUJOINT_CHECK(c->offset.allFinite() && c->scale.allFinite() && (c->scale.array() > 0.5).all() &&
+                         (c->scale.array() < 2.0).all(),
+                     "KneeMethodsParams: ", c == &thighAccelerometer ? "thigh" : "shank",
+                     "Accelerometer: offset and scale must be finite, the scale within (0.5, 2)");
   }
 };
 
@@ -198,7 +208,7 @@ KneeMethodAngles kneeMethodAngles(const Recording& r, const KneeMethodsParams& p
     Samples3<double> detrendGravity, imufilterGravity, robustUp;
   };
   auto segment = [&](const Samples3<double>& rawGyro, const Samples3<double>& acc, const Vec3<double>& offset,
-                     const Window& nc) {
+                     const Window& nc, const AccelerometerCalibration<double>& calibration) {
     Segment s;
     const Samples3<double> gyro = rawGyro.rowwise() - offset.transpose();
     const Vec3<double> g0 = windowMean(acc, w.ns);
@@ -215,19 +225,23 @@ KneeMethodAngles kneeMethodAngles(const Recording& r, const KneeMethodsParams& p
     // Method 2 (§2.2): imufilter with the paper's noise recipe, per IMU, from the sample after Ns.
     ImufilterEskf<double> f(imufilterParamsFromWindows(gyro, acc, nc, cycling), ts);
     s.imufilterGravity = detail::relativeGravity(f.batch(gyro.bottomRows(m), acc.bottomRows(m)), g0);
-    // Robust: the whole recording (the still part teaches it the offset), raw gyro; up axis into eqs. 2–3.
+    // Robust: the whole recording (the still part teaches it the offset), raw gyro, the calibrated
+    // accelerometer; up axis into eqs. 2–3.
+    Samples3<double> calibrated;
+    if (!calibration.isIdentity()) calibrated = calibration.applyAll(acc);
+    const Samples3<double>& robustAcc = calibration.isIdentity() ? acc : calibrated;
     if (p.robustOffline) {
       OfflineSmootherParams<double> sp;
       sp.online = p.robust;
-      s.robustUp = OfflineSmoother<double>(sp, ts).smooth(rawGyro, acc).up.bottomRows(m);
+      s.robustUp = OfflineSmoother<double>(sp, ts).smooth(rawGyro, robustAcc).up.bottomRows(m);
     } else {
-      s.robustUp = RobustEskf<double>(p.robust, ts).batch(rawGyro, acc).up.bottomRows(m);
+      s.robustUp = RobustEskf<double>(p.robust, ts).batch(rawGyro, robustAcc).up.bottomRows(m);
     }
     return s;
   };
   Segment thigh, shank;
-  runBoth([&] { thigh = segment(r.thighGyro, r.thighAcc, out.thighGyroOffset, w.ncThigh); },
-          [&] { shank = segment(r.shankGyro, r.shankAcc, out.shankGyroOffset, w.ncShank); });
+  runBoth([&] { thigh = segment(r.thighGyro, r.thighAcc, out.thighGyroOffset, w.ncThigh, p.thighAccelerometer); },
+          [&] { shank = segment(r.shankGyro, r.shankAcc, out.shankGyroOffset, w.ncShank, p.shankAccelerometer); });
   out.detrendDeg = detail::kneeDegFrom(thigh.detrendGravity, shank.detrendGravity, first, n);
   out.imufilterDeg = detail::kneeDegFrom(thigh.imufilterGravity, shank.imufilterGravity, first, n);
   out.robustDeg = detail::kneeDegFrom(thigh.robustUp, shank.robustUp, first, n);

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "imujoint/calibration/accelerometer_calibration.hpp"
 #include "imujoint/core/types.hpp"
 #include "imujoint/joint/segment_angles.hpp"
 #include "imujoint/orientation/robust_eskf.hpp"
@@ -25,14 +26,25 @@ public:
   /// sampleTime: seconds between sample pairs (finite, > 0); params of both filters.
   explicit StreamingKneeAngle(Scalar sampleTime, const Params& params = Params{})
       : thigh_(params, sampleTime), shank_(params, sampleTime) {}
+  /// The same with each accelerometer's calibration (from the alignment recording: estimateMisalignment),
+  /// applied to every sample as KneeMethodsParams' calibrations are in the batch robust method.
+  StreamingKneeAngle(Scalar sampleTime, const Params& params, const AccelerometerCalibration<Scalar>& thighAccelerometer,
+                     const AccelerometerCalibration<Scalar>& shankAccelerometer)
+      : thigh_(params, sampleTime), shank_(params, sampleTime), thighCal_(thighAccelerometer),
+        shankCal_(shankAccelerometer), calibrated_(!thighAccelerometer.isIdentity() || !shankAccelerometer.isIdentity()) {}
 
   /// One sample pair (gyro rad/s, accelerometer m/s², physical sign, body frames).
   /// Returns the knee angle α = π − β − γ in rad (eqs. 1–3), NaN until both filters started.
   template <class D1, class D2, class D3, class D4>
   Scalar update(const Eigen::MatrixBase<D1>& thighGyro, const Eigen::MatrixBase<D2>& thighAcc,
                 const Eigen::MatrixBase<D3>& shankGyro, const Eigen::MatrixBase<D4>& shankAcc) {
-    thigh_.update(thighGyro, thighAcc);
-    shank_.update(shankGyro, shankAcc);
+    if (calibrated_) {
+      thigh_.update(thighGyro, thighCal_.apply(thighAcc));
+      shank_.update(shankGyro, shankCal_.apply(shankAcc));
+    } else {
+      thigh_.update(thighGyro, thighAcc);
+      shank_.update(shankGyro, shankAcc);
+    }
     return angle();
   }
 
@@ -50,6 +62,8 @@ public:
 
 private:
   RobustEskf<Scalar> thigh_, shank_;
+  AccelerometerCalibration<Scalar> thighCal_{}, shankCal_{};
+  bool calibrated_ = false;  ///< either calibration is not the identity (the identity costs nothing)
 };
 
 using StreamingKneeAnglef = StreamingKneeAngle<float>;
