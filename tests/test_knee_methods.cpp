@@ -148,6 +148,33 @@ TEST_CASE("streaming equals the batch online robust angle, sample by sample, to 
   }
 }
 
+TEST_CASE("streaming with accelerometer calibrations equals the batch online robust angle with them, to the bit") {
+  const sim::Session s = gridSession(0.5, 5);
+  const TwoImuRecording r = recordingOf(s);
+  KneeMethodsParams online;
+  online.robustOffline = false;
+  online.thighAccelerometer.offset = s.truth.thigh.accOffset;  // any calibration; the truth is at hand
+  online.thighAccelerometer.scale = s.truth.thigh.accScale;
+  online.shankAccelerometer.offset = s.truth.shank.accOffset;
+  online.shankAccelerometer.scale = s.truth.shank.accScale;
+  const KneeMethodAngles a = kneeMethodAngles(r, online), raw = kneeMethodAngles(r, [] {
+    KneeMethodsParams p;
+    p.robustOffline = false;
+    return p;
+  }());
+  StreamingKneeAngled stream(0.01, online.robust, online.thighAccelerometer, online.shankAccelerometer);
+  bool differs = false;
+  for (Eigen::Index i = 0; i < r.size(); ++i) {
+    const double knee = stream.update(r.thighGyro.row(i).transpose(), r.thighAcc.row(i).transpose(),
+                                      r.shankGyro.row(i).transpose(), r.shankAcc.row(i).transpose()) *
+                        kDegPerRad;
+    if (i < a.windows.ns.end()) continue;
+    REQUIRE(knee == a.robustDeg(i));
+    differs = differs || knee != raw.robustDeg(i);
+  }
+  CHECK(differs);  // the calibration was applied
+}
+
 TEST_CASE("the two IMUs' jobs are independent: run in reverse order or on two threads, the angles are the same") {
   // kneeMethodAngles' runBoth: the default runs the thigh's job, then the shank's. A caller's runner that runs
   // them the other way round, or at once on two threads (as the imujoint command does), must give the same

@@ -456,4 +456,5 @@ TEST_CASE_TEMPLATE("the rest after a movement restarts the reference from its st
   CAPTURE(restarted);
   MESSAGE("tilt error when rest returns: ", restarted, " deg restarted, ", lowPassOnly, " deg without the restart");
   CHECK(restarted <= 0.1);
+  CHECK(lowPassOnly > 0.1);  // the restart is what keeps the bound
 }

@@ -125,10 +125,7 @@ inline Misalignments readMisalignment(const std::filesystem::path& path) {
         v(static_cast<Eigen::Index>(k)) = a[field][k].get<double>();
       }
     }
-    IMUJOINT_CHECK(cal.offset.allFinite() && cal.offset.norm() <= 20.0 && (cal.scale.array() > 0.5).all() &&
-                       (cal.scale.array() < 2.0).all(),
-                   path.string(), ": ", body, ".accelerometer: offset (m/s^2) must be finite and below 20, scale within (0.5, 2)");
-    if (a.contains("offset_sd_m_s2") && a["offset_sd_m_s2"].is_number()) cal.offsetSigma = a["offset_sd_m_s2"].get<double>();
+    cal.validate((path.string() + ": " + body + ".accelerometer").c_str());
   }
   return m;
 }
@@ -164,17 +161,29 @@ inline KneeResult runKnee(const KneeInputs& in) {
   if (in.misalignment) {
     r.misalignment = readMisalignment(*in.misalignment);
   } else if (in.alignmentDir) {
-    const AlignmentEstimate e =
-        estimateMisalignment(io::readSynchronisedSession(*in.alignmentDir),
-                             io::fillReferenceGaps(io::readReferenceCsv(*in.alignmentDir / "reference.csv")).table);
-    r.misalignment = {e.thigh.rotation, e.shank.rotation, in.alignmentDir->string() + " (closed form)",
-                      e.thighAccelerometer, e.shankAccelerometer};
+    try {
+      const AlignmentEstimate e =
+          estimateMisalignment(io::readSynchronisedSession(*in.alignmentDir),
+                               io::fillReferenceGaps(io::readReferenceCsv(*in.alignmentDir / "reference.csv")).table);
+      r.misalignment = {e.thigh.rotation, e.shank.rotation, in.alignmentDir->string() + " (closed form)",
+                        e.thighAccelerometer, e.shankAccelerometer};
+    } catch (const Error& e) {
+      // with a reference the misalignment is needed: the error stands; without one, only the accelerometer
+      // calibration came from it, and the trial is measured without
+      if (in.reference) throw;
+      r.notes.push_back(std::string("alignment recording not used (") + e.what() +
+                        "): the accelerometers are not calibrated");
+    }
   }
   KneeMethodsParams kp;
   for (const char* body : {"thigh", "shank"}) {
     const bool thigh = std::string(body) == "thigh";
     const AccelerometerCalibration<double>& c = thigh ? r.misalignment.thighAccelerometer : r.misalignment.shankAccelerometer;
-    if (!c.usable || c.isIdentity()) continue;
+    if (r.misalignment.source == "none") continue;
+    if (!c.usable || c.isIdentity()) {
+      r.notes.push_back(std::string(body) + " accelerometer not calibrated" + (c.note.empty() ? std::string(" (") + r.misalignment.source + " has no calibration)" : ": " + c.note));
+      continue;
+    }
     (thigh ? kp.thighAccelerometer : kp.shankAccelerometer) = c;
     char numbers[160];
     std::snprintf(numbers, sizeof numbers, ": offset (%.3f, %.3f, %.3f) m/s^2, scale (%.4f, %.4f, %.4f), for the robust method",

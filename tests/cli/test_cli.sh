@@ -136,7 +136,7 @@ eye='[[1,0,0],[0,1,0],[0,0,1]]'
 printf '{"thigh": {"rotation": %s, "accelerometer": {"applied": true, "offset_m_s2": [0, "x", 0], "scale": [1, 1, 1]}}, "shank": {"rotation": %s}}\n' "$eye" "$eye" > bad_acc.json
 expect 1 "bad_acc.json: thigh.accelerometer.offset_m_s2[1]: expected a number" -- knee --session s --misalignment bad_acc.json --out k_bad
 printf '{"thigh": {"rotation": %s}, "shank": {"rotation": %s, "accelerometer": {"applied": true, "offset_m_s2": [0, 0, 0], "scale": [1, 3, 1]}}}\n' "$eye" "$eye" > bad_scale.json
-expect 1 "bad_scale.json: shank.accelerometer: offset (m/s^2) must be finite and below 20, scale within (0.5, 2)" -- knee --session s --misalignment bad_scale.json --out k_bad
+expect 1 "bad_scale.json: shank.accelerometer: offset (0, 0, 0) m/s^2 and scale (1, 3, 1); expected a finite offset below 20 m/s^2 and each scale within (0.5, 2)" -- knee --session s --misalignment bad_scale.json --out k_bad
 printf '{"thigh": {"rotation": %s, "accelerometer": {"applied": "yes"}}, "shank": {"rotation": %s}}\n' "$eye" "$eye" > bad_applied.json
 expect 1 'bad_applied.json: thigh.accelerometer: expected {"applied": true|false, ...}' -- knee --session s --misalignment bad_applied.json --out k_bad
 check "knee wrote nothing for refused misalignment files" test ! -e k_bad

@@ -15,8 +15,8 @@
 /// A_0 = I), g_0 gravity in the body frame at pose 0, b the offset and D = I + diag(k) the scale.
 /// g_0 (3), b (3) and k (3) are found by Gauss–Newton on all poses, each residual weighted by
 /// its own error, with a Gaussian prior on k (the sensitivity tolerance); 4 poses give 12
-/// equations. The scale common to the three axes is confounded with |g_0| and left to it, so
-/// no value of local gravity is assumed.
+/// equations for the 9 unknowns. The scale common to the three axes is confounded with |g_0|:
+/// it is tied to 0 and |g_0| takes it, so no value of local gravity is assumed.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -66,7 +66,8 @@ template <class Scalar>
 struct AccelerometerCalibration {
   Vec3<Scalar> offset = Vec3<Scalar>::Zero();  ///< [m/s²] b, body frame
   Vec3<Scalar> scale = Vec3<Scalar>::Ones();   ///< [1] 1 + k per axis (the part common to all three is left at 1)
-  /// [m/s²] predicted RMS per axis of the offset's error (from the fit's normal matrix); 0 for the identity.
+  /// [m/s²] predicted RMS per axis of the offset's error (from the fit's normal matrix); 0 for a default
+  /// (identity) calibration; a refused estimate keeps the value that refused it (infinite when undetermined).
   Scalar offsetSigma = Scalar(0);
   /// [m/s²] RMS of the weighted fit's residuals (as measured, not divided by their predicted errors).
   Scalar residual = Scalar(0);
@@ -75,10 +76,32 @@ struct AccelerometerCalibration {
   std::string note;  ///< why it was refused (empty when usable)
 
   bool isIdentity() const { return offset.isZero(0) && scale.isOnes(0); }
-  /// The corrected specific force of one sample.
+  /// Throws imujoint::Error, naming `what` and the values, unless the offset is finite and below 20 m/s²
+  /// (2 g) and every scale within (0.5, 2).
+  void validate(const char* what) const {
+    IMUJOINT_CHECK(offset.allFinite() && offset.norm() <= Scalar(20) && scale.allFinite() && (scale.array() > Scalar(0.5)).all() &&
+                       (scale.array() < Scalar(2)).all(),
+                   what, ": offset (", offset.x(), ", ", offset.y(), ", ", offset.z(), ") m/s^2 and scale (", scale.x(), ", ",
+                   scale.y(), ", ", scale.z(), "); expected a finite offset below 20 m/s^2 and each scale within (0.5, 2)");
+  }
+  /// The same calibration in another scalar type.
+  template <class T>
+  AccelerometerCalibration<T> cast() const {
+    AccelerometerCalibration<T> c;
+    c.offset = offset.template cast<T>();
+    c.scale = scale.template cast<T>();
+    c.offsetSigma = T(offsetSigma);
+    c.residual = T(residual);
+    c.usable = usable;
+    c.note = note;
+    return c;
+  }
+  /// The corrected specific force of one sample (a 3-vector of any scalar type, row or column).
   template <class D>
   Vec3<Scalar> apply(const Eigen::MatrixBase<D>& measured) const {
-    return (measured.template cast<Scalar>() - offset).cwiseQuotient(scale);
+    EIGEN_STATIC_ASSERT_VECTOR_SPECIFIC_SIZE(D, 3)
+    const Vec3<Scalar> v = measured.template cast<Scalar>();
+    return (v - offset).cwiseQuotient(scale);
   }
   /// Every row of an N×3 series (m/s²) corrected.
   template <class D>
@@ -105,7 +128,7 @@ AccelerometerCalibration<Scalar> estimateAccelerometerCalibration(const std::vec
   p.validate();
   const std::size_t poses = meanForce.size();
   IMUJOINT_CHECK(poses >= 3, "estimateAccelerometerCalibration: ", poses,
-                 " poses; expected at least 3 (12 unknowns' worth of equations need 4, the scale prior helps with 3)");
+                 " poses; expected at least 3 (9 unknowns: 3 poses give 9 equations, 4 give 12; the scale prior helps)");
   IMUJOINT_CHECK(rotation.size() == poses && forceSigma.size() == poses, "estimateAccelerometerCalibration: ", poses,
                  " forces, ", rotation.size(), " rotations and ", forceSigma.size(), " sigmas; expected one of each per pose");
   for (std::size_t s = 0; s < poses; ++s) {
@@ -141,10 +164,12 @@ AccelerometerCalibration<Scalar> estimateAccelerometerCalibration(const std::vec
     }
     normal.bottomRightCorner<3, 3>() += prior * Mat3<double>::Identity();
     rhs.tail<3>() -= prior * x.tail<3>();
-    // The scale common to all axes and |g_0| are one unknown: fix the mean of k at 0 (a soft constraint as
-    // strong as the data), so that the prior alone does not decide it.
+    // The scale common to all axes and |g_0| are one unknown: the data are flat along it. Tie the mean of k
+    // to 0 with the weight the data give a scale (the g_0 block's weight times |g_0|², the force a scale
+    // change moves), so that the direction is as well determined as the others and a very precise
+    // recording does not read as an undetermined one.
     const Vec3<double> third = Vec3<double>::Constant(1.0 / 3.0);
-    const double tie = normal.diagonal().head<3>().maxCoeff();
+    const double tie = normal.diagonal().head<3>().maxCoeff() * Vec3<double>(x.head<3>()).squaredNorm();
     normal.bottomRightCorner<3, 3>() += tie * third * third.transpose();
     rhs.tail<3>() -= tie * third * third.dot(x.tail<3>());
     x += normal.ldlt().solve(rhs);
@@ -188,5 +213,8 @@ AccelerometerCalibration<Scalar> estimateAccelerometerCalibration(const std::vec
   out.scale = (Vec3<double>::Ones() + Vec3<double>(x.tail<3>())).template cast<Scalar>();
   return out;
 }
+
+using AccelerometerCalibrationf = AccelerometerCalibration<float>;
+using AccelerometerCalibrationd = AccelerometerCalibration<double>;
 
 }  // namespace imujoint

@@ -38,11 +38,11 @@
 ///     drift rate (4a), and what the still window may teach the strapdown before
 ///     rest is declared (1); when rest ends, the measurements of its last
 ///     tauRest..2·tauRest are dropped (they may hold the movement's first turn).
-///     When a rest begins, the reference restarts from the still window's mean
-///     accelerometer in I, as the offset does from its mean gyro: the window's
-///     mean acceleration is zero, where the reference still holds the linear
-///     acceleration its low-pass let through (about ωc² times the movement's
-///     last displacement: 0.5-1° after a hand movement of 0.3 m).
+///     When a rest begins (not the first), the reference restarts from the still
+///     window's mean accelerometer in I, as the offset does from its mean gyro:
+///     the window's mean acceleration is zero, where the reference still holds
+///     the linear acceleration its low-pass let through (0.3-1° after a hand
+///     movement of 0.3 m).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -360,7 +360,8 @@ private:
   /// removes what the low-pass let through, not a gyro error.
   void restartReference() {
     State& s = state_;
-    if (!(s.stillAccI.squaredNorm() > Scalar(0))) return;
+    // like step 3: a reference far from g is not gravity (a still window in free fall)
+    if (!(s.stillAccI.norm() > Scalar(0.5 * kGravity))) return;
     s.gravityI = s.stillAccI;
     s.gravityStep.setZero();
     const Vec3<Scalar> up = s.qE * s.gravityI;

@@ -97,11 +97,8 @@ struct KneeMethodsParams {
                    ", expected >= 1");
     stable.validate();
     robust.validate();
-    for (const AccelerometerCalibration<double>* c : {&thighAccelerometer, &shankAccelerometer})
-      IMUJOINT_CHECK(c->offset.allFinite() && c->scale.allFinite() && (c->scale.array() > 0.5).all() &&
-                         (c->scale.array() < 2.0).all(),
-                     "KneeMethodsParams: ", c == &thighAccelerometer ? "thigh" : "shank",
-                     "Accelerometer: offset and scale must be finite, the scale within (0.5, 2)");
+    thighAccelerometer.validate("KneeMethodsParams.thighAccelerometer");
+    shankAccelerometer.validate("KneeMethodsParams.shankAccelerometer");
   }
 };
 

@@ -2,9 +2,10 @@
 /// \file
 /// StreamingKneeAngle: the knee angle one sample pair at a time, with no
 /// look-ahead, for a display on the handlebar. Two RobustEskf filters (thigh,
-/// shank) on the raw gyro, their up axes in eqs. 1–3. It is the robust method of
-/// pipeline/knee_methods.hpp sample by sample: fed the same samples from the
-/// start of the recording, it returns the same angles, to the bit. Per call: two
+/// shank) on the raw gyro, their up axes in eqs. 1–3. It is the online robust method
+/// of pipeline/knee_methods.hpp (robustOffline = false) sample by sample: fed the
+/// same samples from the start of the recording, with the same accelerometer
+/// calibrations (none by default), it returns the same angles, to the bit. Per call: two
 /// filter steps and two atans; no allocation, no exceptions.
 #include <cmath>
 #include <limits>
@@ -26,12 +27,16 @@ public:
   /// sampleTime: seconds between sample pairs (finite, > 0); params of both filters.
   explicit StreamingKneeAngle(Scalar sampleTime, const Params& params = Params{})
       : thigh_(params, sampleTime), shank_(params, sampleTime) {}
-  /// The same with each accelerometer's calibration (from the alignment recording: estimateMisalignment),
-  /// applied to every sample as KneeMethodsParams' calibrations are in the batch robust method.
+  /// The same with each accelerometer's calibration (from the alignment recording: estimateMisalignment;
+  /// `.cast<float>()` for the float variant), applied to every sample as KneeMethodsParams' calibrations are
+  /// in the batch robust method. Throws imujoint::Error for a calibration that is not finite or sane.
   StreamingKneeAngle(Scalar sampleTime, const Params& params, const AccelerometerCalibration<Scalar>& thighAccelerometer,
                      const AccelerometerCalibration<Scalar>& shankAccelerometer)
       : thigh_(params, sampleTime), shank_(params, sampleTime), thighCal_(thighAccelerometer),
-        shankCal_(shankAccelerometer), calibrated_(!thighAccelerometer.isIdentity() || !shankAccelerometer.isIdentity()) {}
+        shankCal_(shankAccelerometer), calibrated_(!thighAccelerometer.isIdentity() || !shankAccelerometer.isIdentity()) {
+    thighCal_.validate("StreamingKneeAngle: thigh accelerometer calibration");
+    shankCal_.validate("StreamingKneeAngle: shank accelerometer calibration");
+  }
 
   /// One sample pair (gyro rad/s, accelerometer m/s², physical sign, body frames).
   /// Returns the knee angle α = π − β − γ in rad (eqs. 1–3), NaN until both filters started.
