@@ -405,10 +405,10 @@ namespace {
 /// horizontal body axis (1, 1, 0)/√2 with a minimum-jerk displacement `displacement` (global, m), then a hold;
 /// noise as in the stationary test. Each sample is the mean over the interval that ends at its stamp (the
 /// sample convention): the accelerometer's linear part is (v(t_k) - v(t_k-1))/Ts, exact, so the movement's
-/// mean acceleration is exactly zero. Returns the tilt error (deg) at the first sample of the rest after the
-/// movement (NaN if rest never returns).
-template <class S>
-double tiltWhenRestReturns(const RobustEskfParams<S>& params, const Eigen::Vector3d& displacement) {
+/// mean acceleration is exactly zero. After each sample, onSample(filter, t, true up in the body frame, true
+/// displacement so far in m); it returns false to stop.
+template <class S, class F>
+void restMoveHold(const RobustEskfParams<S>& params, const Eigen::Vector3d& displacement, F&& onSample) {
   const double ts = 0.01, duration = 2, turn = 30 * kRadPerDeg;
   const Eigen::Vector3d offset = Eigen::Vector3d(0.5, -0.8, 1.2) * kRadPerDeg;
   const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized();
@@ -419,7 +419,6 @@ double tiltWhenRestReturns(const RobustEskfParams<S>& params, const Eigen::Vecto
   auto shape = [](double u) { return u * u * u * (10 - 15 * u + 6 * u * u); };          // minimum jerk, 0..1
   auto shapeRate = [](double u) { return 30 * u * u * (1 - u) * (1 - u); };            // its derivative
   Eigen::Vector3d velocityBefore = Eigen::Vector3d::Zero();
-  bool moved = false;
   for (int i = 0; i < 1100; ++i) {
     const double t = i * ts;
     // truth: the angle is turn·shape, so the interval's mean rate is the angle step over ts
@@ -430,12 +429,26 @@ double tiltWhenRestReturns(const RobustEskfParams<S>& params, const Eigen::Vecto
     velocityBefore = velocity;
     const Eigen::Vector3d gyro = (angle - anglePrev) / ts * axis + offset + test::draw3(gyroNoise, rng);
     const Eigen::Vector3d acc = qMid.conjugate() * (linear + Eigen::Vector3d(0, 0, kG)) + test::draw3(accNoise, rng);
-    const bool wasRest = f.rest();
     f.update(gyro.cast<S>(), acc.cast<S>());
-    if (t > 5) moved = moved || !f.rest();
-    if (moved && f.rest() && !wasRest) return angleDeg(f.up(), upInBody(q));
+    if (!onSample(f, t, upInBody(q), Eigen::Vector3d(displacement * shape(phase(t))))) return;
   }
-  return std::numeric_limits<double>::quiet_NaN();
+}
+
+/// The tilt error (deg) at the first sample of the rest after restMoveHold's movement (NaN if rest never
+/// returns).
+template <class S>
+double tiltWhenRestReturns(const RobustEskfParams<S>& params, const Eigen::Vector3d& displacement) {
+  double tilt = std::numeric_limits<double>::quiet_NaN();
+  bool moved = false, wasRest = false;
+  restMoveHold<S>(params, displacement, [&](const RobustEskf<S>& f, double t, const Eigen::Vector3d& up,
+                                            const Eigen::Vector3d&) {
+    const bool returned = moved && f.rest() && !wasRest;
+    if (t > 5) moved = moved || !f.rest();
+    wasRest = f.rest();
+    if (returned) tilt = angleDeg(f.up(), up);
+    return !returned;
+  });
+  return tilt;
 }
 
 }  // namespace
@@ -460,6 +473,44 @@ TEST_CASE_TEMPLATE("the rest after a movement restarts the reference from its st
   CHECK(lowPassOnly > 0.1);  // the restart is what keeps the bound
 }
 
+
+TEST_CASE_TEMPLATE("when rest ends the reference drops its rates: a movement's onset is not carried on at the motion gain",
+                   S, float, double) {
+  // The same movement, (0.3, 0.2, 0) m in 2 s. Rest ends 0.2-0.5 s into it (the detector's filters), so the
+  // reference has taken in the onset at its rest gain. Its second-order section, of natural frequency
+  // w = 2·zeta/tau, responds to a linear acceleration D'' (D the displacement, monotone here) with
+  // w²·(D − G*D), G = (2·zeta·w·s + w²)/(s² + 2·zeta·w·s + w²), so by at most w²·|G|₁·max|D|, |G|₁ = 1.434 for
+  // zeta = 1/√2 (the L1 norm of its impulse response). The onset moves the reference by at most
+  // w_rest²·|G|₁·D_on (D_on: the displacement when rest ends), the rest of the movement by at most
+  // w_motion²·|G|₁·|D| (the motion gain never exceeds its steady value), plus 0.1° for the noise and the
+  // offset's drift. Were the rest gain's rate carried into motion, where the damping is three times weaker,
+  // the tilt would reach 1.1° against this bound of 0.9°.
+  const Eigen::Vector3d displacement(0.3, 0.2, 0);
+  const RobustEskfParams<S> params;
+  const double zeta = double(params.referenceDamping), normG = 1.434;
+  const double wRest = 2 * zeta / double(params.tauAccRest), wMotion = 2 * zeta / double(params.tauAcc);
+  double worst = 0, onset = -1;
+  bool wasRest = false, moved = false, ratesDropped = false;
+  restMoveHold<S>(params, displacement, [&](const RobustEskf<S>& f, double t, const Eigen::Vector3d& up,
+                                            const Eigen::Vector3d& d) {
+    if (t > 5 && wasRest && !f.rest() && onset < 0) {
+      onset = d.norm();
+      ratesDropped = f.state().gravityStep.isZero(0) && f.state().rotStep.isZero(0);
+    }
+    const bool returned = moved && f.rest() && !wasRest;
+    if (t > 5) moved = moved || !f.rest();
+    wasRest = f.rest();
+    if (t > 5 && !returned) worst = std::max(worst, angleDeg(f.up(), up));
+    return !returned;
+  });
+  REQUIRE(onset >= 0);
+  const double bound =
+      (wRest * wRest * onset + wMotion * wMotion * displacement.norm()) * normG / kG * kDegPerRad + 0.1;
+  MESSAGE("largest tilt error from the movement's start until rest returns: ", worst, " deg (bound ", bound,
+          " deg; displacement when rest ended ", onset, " m)");
+  CHECK(ratesDropped);
+  CHECK(worst <= bound);
+}
 
 TEST_CASE_TEMPLATE("a swinging segment, ideal sensors: the scale estimate does not creep (10 min)", S, float, double) {
   // The swing's linear acceleration is in step with its rate, and the reference lets a little of it
