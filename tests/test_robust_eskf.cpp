@@ -455,14 +455,15 @@ double tiltWhenRestReturns(const RobustEskfParams<S>& params, const Eigen::Vecto
 
 TEST_CASE_TEMPLATE("the rest after a movement restarts the reference from its still window: the low-pass's leak is gone",
                    S, float, double) {
-  // A hand-held movement of 30° and (0.3, 0.2, 0) m in 2 s between two rests. The reference's low-pass lets part
-  // of the movement's linear acceleration through (at its rest gain until rest ends, about 0.3 s into the turn,
-  // then at its motion gain), and without the restart that fades only at tauAccRest once rest is declared again.
-  // The still window's mean accelerometer has no linear acceleration, so at the first sample of the new rest
-  // the tilt keeps only the window's own error: the drift of I by the offset's error since the first rest
-  // (0.1 °/s / sqrt(400) = 0.005 °/s over 4-5 s) and the accelerometer noise over the window (0.02 m/s² /
-  // sqrt(100) / g = 0.012°), 0.03° together; bound 0.1°.
-  const Eigen::Vector3d displacement(0.3, 0.2, 0);
+  // A brisk hand-held movement of 30° and (0.6, 0.4, 0) m in 2 s between two rests. The reference's low-pass lets
+  // part of the movement's linear acceleration through (at its rest gain until rest ends, about 0.3 s into the
+  // turn, then at its motion gain), and without the restart that fades only at tauAccRest once rest is declared
+  // again. The still window's mean accelerometer has no linear acceleration, so at the first sample of the new
+  // rest the tilt keeps only the window's own error, whatever the displacement: the drift of I by the offset's
+  // error since the first rest (0.1 °/s / sqrt(400) = 0.005 °/s over 4-5 s) and the accelerometer noise over the
+  // window (0.02 m/s² / sqrt(100) / g = 0.012°), 0.03° together; bound 0.1°. (Since the reference's rates are
+  // dropped when rest ends, the leak left without the restart is about 0.35° per metre; it was 3° per metre.)
+  const Eigen::Vector3d displacement(0.6, 0.4, 0);
   RobustEskfParams<S> params;
   const double restarted = tiltWhenRestReturns<S>(params, displacement);
   params.restRestart = false;
