@@ -81,6 +81,37 @@ TEST_CASE_TEMPLATE("cycles run peak to peak; cadence, knee extremes and RMSE are
   CHECK(summary[2].lastCycles.twoSd == expectTail.twoSd);
 }
 
+TEST_CASE("rows that are a selection of the samples: the cadence counts the grid's samples, not the rows") {
+  // The sinusoid's 64-sample cycles with every fourth sample dropped (as the LCSS drops unmatched pairs; the
+  // crests at 16 + 64·k stay): counted as rows a cycle is 48 rows, 4/3 of the true cadence; with each row's
+  // sample number it is 64 samples again, 93.75 rpm exactly.
+  const Series<double> full = sineReference<double>(12);
+  std::vector<Eigen::Index> kept;
+  for (Eigen::Index n = 0; n < full.size(); ++n)
+    if (n % 4 != 3) kept.push_back(n);
+  Series<double> rows(static_cast<Eigen::Index>(kept.size()));
+  for (std::size_t i = 0; i < kept.size(); ++i) rows(static_cast<Eigen::Index>(i)) = full(kept[i]);
+  CycleSegmenterd bySample, byRow;
+  bySample.segment(rows, kept);
+  byRow.segment(rows);
+  REQUIRE(bySample.cycles().size() == 11u);
+  const Series<double> cadence = bySample.cadenceRpm();
+  for (Eigen::Index k = 0; k < cadence.size(); ++k) CHECK(cadence(k) == doctest::Approx(93.75));
+  CHECK(byRow.cadence().mean == doctest::Approx(125.0));  // what counting rows reports: 60·100/48
+  for (std::size_t k = 0; k < bySample.cycles().size(); ++k)
+    CHECK(bySample.sample(bySample.cycles()[k].begin) == Eigen::Index(16 + 64 * k));
+  // bad sample numbers: refused, the state kept
+  std::vector<Eigen::Index> shortList(kept.begin(), kept.end() - 1);
+  CHECK_THROWS_WITH_AS(bySample.segment(rows, shortList),
+                       doctest::Contains("sample numbers for 577 rows; expected one per row (or none)"), Error);
+  std::vector<Eigen::Index> back = kept;
+  back[10] = back[9];
+  CHECK_THROWS_WITH_AS(bySample.segment(rows, back),
+                       doctest::Contains("sample 12 at row 10 after sample 12; expected strictly increasing samples"), Error);
+  CHECK(bySample.cycles().size() == 11u);
+  CHECK(bySample.cadence().mean == doctest::Approx(93.75));
+}
+
 TEST_CASE("cycleStats: mean and 2 × sample SD (N − 1)") {
   Eigen::VectorXd v(4);
   v << 1.0, 2.0, 3.0, 4.0;

@@ -512,11 +512,11 @@ constexpr double kRate = 3.0;  // rad/s about kAxis
 
 Mat3<double> turned(double angle) { return Eigen::AngleAxisd(angle, kAxis).toRotationMatrix(); }
 
-io::ReferenceTable referenceTable(std::size_t n) {
+io::ReferenceTable referenceTable(std::size_t n, double step = 0.01) {
   io::ReferenceTable t;
   t.pedal.resize(static_cast<Eigen::Index>(n), 3);
   for (std::size_t k = 0; k < n; ++k) {
-    const double time = 0.01 * static_cast<double>(k);
+    const double time = step * static_cast<double>(k);
     t.time.push_back(time);
     t.thigh.push_back(turned(kRate * time));
     t.shank.push_back(turned(-0.5 * kRate * time) * turned(0.2));
@@ -612,6 +612,72 @@ TEST_CASE("fillReferenceGaps errors: sizes, infinite entries, times, parameters;
   io::ReferenceGapParams p;
   p.maxGapFrames = -1;
   CHECK_THROWS_WITH_AS(io::fillReferenceGaps(referenceTable(5), p), doctest::Contains("maxGapFrames = -1"),
+                       imujoint::Error);
+}
+
+TEST_CASE("resampleReference: a 120 Hz reference on a 100 Hz grid, within the interpolation's Δ³/24 of the motion") {
+  // Thigh and shank turn at constant rates about a fixed axis, the pedal moves linearly: the truth at every grid
+  // time is known. A grid frame between two optical frames is the nearest rotation of their element-wise
+  // interpolation, within Δ³/24 of the true rotation for a step Δ = rate / 120 Hz (reference_gaps.hpp).
+  const io::ReferenceTable t = referenceTable(1201, 1.0 / 120.0);  // 10 s
+  const io::ReferenceTable r = io::resampleReference(t, 100.0);
+  REQUIRE(r.size() == 1001u);  // 0 .. 10 s in steps of 10 ms, both ends included
+  const io::ReferenceTable truth = referenceTable(1001, 0.01);
+  const double bound = std::pow(kRate / 120.0, 3) / 24.0 + 1e-12;
+  double worst = 0.0;
+  for (std::size_t j = 0; j < r.size(); ++j) {
+    const auto row = static_cast<Eigen::Index>(j);
+    CHECK(std::abs(r.time[j] - 0.01 * double(j)) <= 1e-12);
+    worst = std::max(worst, Eigen::AngleAxisd(Mat3<double>(r.thigh[j].transpose() * truth.thigh[j])).angle());
+    CHECK(Eigen::AngleAxisd(Mat3<double>(r.shank[j].transpose() * truth.shank[j])).angle() <= 0.5 * bound);
+    IMUJOINT_CHECK_NEAR(r.pedal.row(row), truth.pedal.row(row), 1e-12);
+  }
+  CHECK(worst <= bound);
+  CHECK(worst > 0.1 * bound);  // interpolated, not copied: the bound is what the test is about
+  // every fifth grid frame (0.05 s) is an optical frame (every sixth): that frame, to rounding
+  for (std::size_t j = 0; j < r.size(); j += 5) IMUJOINT_CHECK_NEAR(r.thigh[j], t.thigh[j / 5 * 6], 1e-12);
+}
+
+TEST_CASE("resampleReference: an occluded frame and missing rows leave NaN where they are needed, which the gap filling fills") {
+  io::ReferenceTable t = referenceTable(1201, 1.0 / 120.0);
+  t.thigh[61].setConstant(kNan);  // 0.5083 s: only grid frame 51 (0.51 s) lies between it and a neighbour
+  // rows 300-302 (2.500-2.517 s) missing from the file
+  t.time.erase(t.time.begin() + 300, t.time.begin() + 303);
+  t.thigh.erase(t.thigh.begin() + 300, t.thigh.begin() + 303);
+  t.shank.erase(t.shank.begin() + 300, t.shank.begin() + 303);
+  Samples3<double> pedal(t.pedal.rows() - 3, 3);
+  pedal << t.pedal.topRows(300), t.pedal.bottomRows(t.pedal.rows() - 303);
+  t.pedal = pedal;
+  const io::ReferenceTable r = io::resampleReference(t, 100.0);
+  REQUIRE(r.size() == 1001u);
+  std::vector<std::size_t> thighNan, shankNan, pedalNan;
+  for (std::size_t j = 0; j < r.size(); ++j) {
+    if (r.thigh[j].array().isNaN().any()) thighNan.push_back(j);
+    if (r.shank[j].array().isNaN().any()) shankNan.push_back(j);
+    if (r.pedal.row(static_cast<Eigen::Index>(j)).array().isNaN().any()) pedalNan.push_back(j);
+  }
+  // the missing rows leave 2.4917 .. 2.525 s without neighbours 1.5 steps apart: grid frames 250-252
+  CHECK(thighNan == std::vector<std::size_t>{51, 250, 251, 252});
+  CHECK(shankNan == std::vector<std::size_t>{250, 251, 252});
+  CHECK(pedalNan == std::vector<std::size_t>{250, 251, 252});
+  const io::FilledReference f = io::fillReferenceGaps(r);
+  CHECK(f.gaps.empty());
+  CHECK(f.filledFrames == 4 + 3 + 3);
+  const io::ReferenceTable truth = referenceTable(1001, 0.01);
+  CHECK(Eigen::AngleAxisd(Mat3<double>(f.table.thigh[251].transpose() * truth.thigh[251])).angle() <= 1e-4);
+}
+
+TEST_CASE("resampleReference errors: rate, too few frames, a bad table; nothing computed") {
+  const io::ReferenceTable t = referenceTable(20, 1.0 / 120.0);
+  CHECK_THROWS_WITH_AS(io::resampleReference(t, 0.0), doctest::Contains("resampleReference: rate 0 Hz; expected a finite rate > 0"),
+                       imujoint::Error);
+  CHECK_THROWS_WITH_AS(io::resampleReference(t, kNan), doctest::Contains("rate nan Hz"), imujoint::Error);
+  CHECK_THROWS_WITH_AS(io::resampleReference(referenceTable(1), 100.0),
+                       doctest::Contains("resampleReference: 1 optical frames; expected at least 2"), imujoint::Error);
+  io::ReferenceTable back = t;
+  back.time[7] = back.time[6] - 0.001;
+  CHECK_THROWS_WITH_AS(io::resampleReference(back, 100.0),
+                       doctest::Contains("reference: time 0.049 at frame 7; expected finite, strictly increasing times"),
                        imujoint::Error);
 }
 

@@ -142,6 +142,23 @@ TEST_CASE("the paper's eq. 15 leaves the misalignment in the reference; the righ
   CHECK(eEq15 > 0.5 * eNone);
 }
 
+TEST_CASE("compareWithReference refuses a reference at another frame rate than the IMU grid") {
+  // IMU samples and optical frames are paired by index: 120 Hz frames beside a 100 Hz grid drift apart by 20 %.
+  io::ReferenceTable ref;
+  for (int k = 0; k < 600; ++k) {
+    ref.time.push_back(double(k) / 120.0);
+    ref.thigh.push_back(Mat3<double>::Identity());
+    ref.shank.push_back(Mat3<double>::Identity());
+  }
+  ref.pedal.setZero(600, 3);
+  KneeMethodAngles imu;
+  imu.detrendDeg = imu.imufilterDeg = imu.robustDeg = Series<double>::Zero(500);
+  CHECK_THROWS_WITH_AS(compareWithReference(imu, ref, Mat3<double>::Identity(), Mat3<double>::Identity()),
+                       doctest::Contains("compareWithReference: optical frames at 120 Hz (median step) but the IMU grid "
+                                         "at 100 Hz; expected the same rate (io::resampleReference"),
+                       Error);
+}
+
 TEST_CASE("without a reference: cycles and cadence from the robust IMU angle") {
   const Loaded l = load(2.0, 23);
   const KneeMethodAngles imu = kneeMethodAngles(recordingOf(l.grid));

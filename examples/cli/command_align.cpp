@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <imujoint/io.hpp>
 #include <imujoint/pipeline.hpp>
@@ -57,7 +58,11 @@ void addAlignCommand(CLI::App& app) {
         if (f >= 1.0) std::fprintf(stderr, "\n");
         return true;
       };
-    const AlignmentEstimate e = estimateMisalignment(imu, io::fillReferenceGaps(io::readReferenceCsv(reference)).table, p);
+    std::vector<std::string> notes;
+    const AlignmentEstimate e = estimateMisalignment(
+        imu, referenceOnGrid(io::readReferenceCsv(reference), imu.rateHz, reference.string(), &notes).table, p);
+    for (const std::string& note : notes)
+      if (!o->quiet) std::fprintf(stderr, "align: note: %s\n", note.c_str());
     const char* method = o->bruteForce ? "brute-force" : "closed-form";
     const nlohmann::json j{
         {"thigh", misalignmentJson(e.thigh, method, e.thighUncertaintyDeg, e.thighGyroGain, e.thighAccelerometer,

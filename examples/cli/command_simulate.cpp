@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -20,6 +21,7 @@ namespace {
 
 struct SimulateOptions {
   double minutes = 5.0;
+  double referenceRate = 100.0;  // [Hz] optical frame rate of reference.csv (trial and alignment recording)
   std::string seed = "1";  // text, checked and converted by parseSeed()
   bool force = false;
   std::string out;
@@ -36,18 +38,20 @@ bool parseSeed(const std::string& text, std::uint64_t& seed) {
   return r.ec == std::errc() && r.ptr == text.data() + text.size();
 }
 
+/// A CLI11 check: the whole text is a number within [lo, hi], else "'text' " + what.
+std::function<std::string(const std::string&)> numberIn(double lo, double hi, std::string what) {
+  return [lo, hi, what](const std::string& text) -> std::string {
+    double v = 0.0;
+    const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !(v >= lo && v <= hi)) return "'" + text + "' " + what;
+    return {};
+  };
+}
+
 void addCommonOptions(CLI::App* cmd, SimulateOptions& o) {
   cmd->add_option("--minutes", o.minutes, "pedalling minutes M after the stationary minute (0.01 to 600)")
       ->capture_default_str()
-      ->check(
-          [](const std::string& text) -> std::string {
-            double v = 0.0;
-            const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
-            if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !(v >= 0.01 && v <= 600.0))
-              return "'" + text + "' is not a number of minutes in [0.01, 600]";
-            return {};
-          },
-          "MINUTES");
+      ->check(numberIn(0.01, 600.0, "is not a number of minutes in [0.01, 600]"), "MINUTES");
   cmd->add_option("--seed", o.seed, "random seed 0..18446744073709551615 (the same seed gives byte-identical files)")
       ->capture_default_str()
       ->check(
@@ -57,6 +61,10 @@ void addCommonOptions(CLI::App* cmd, SimulateOptions& o) {
                                       : "'" + text + "' is not an integer in 0..18446744073709551615";
           },
           "UINT64");
+  cmd->add_option("--reference-rate", o.referenceRate,
+                  "optical frame rate of reference.csv in Hz (10 to 1000; the IMUs stay at 100 Hz)")
+      ->capture_default_str()
+      ->check(numberIn(10.0, 1000.0, "is not a frame rate in [10, 1000] Hz"), "HZ");
   cmd->add_flag("--force", o.force, "replace the output directory when it exists and is not empty (all its files)");
 }
 
@@ -71,6 +79,7 @@ sim::SessionSummary simulateAndWrite(const SimulateOptions& o, const std::filesy
   IMUJOINT_CHECK(parseSeed(o.seed, seed), "--seed '", o.seed, "'; expected an integer in 0..18446744073709551615");
   sim::SessionParams params;
   params.protocol.pedallingMinutes = o.minutes;
+  params.optical.rateHz = o.referenceRate;
   const auto t0 = std::chrono::steady_clock::now();
   // Sample by sample to the files: constant memory for any --minutes (the in-memory
   // Session of a 10-hour session would need 4.4 GB).

@@ -2,6 +2,8 @@
 // What `imujoint knee` and `imujoint demo` compute for one session and how it is
 // written (docs/file-formats.md): the pipeline call, summary.json, angles.csv,
 // cycles.csv and the gnuplot plots. Shared by both commands.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -183,6 +185,25 @@ struct KneeResult {
   std::vector<std::string> notes;  ///< gaps and other things the user should know
 };
 
+/// A reference table at the IMU grid's rate: resampled on its own clock (io::resampleReference) when its frame
+/// rate differs from the grid's by more than 0.1 % (another nominal rate: clocks differ by parts per million),
+/// with a note; then its short gaps filled (io::fillReferenceGaps).
+inline io::FilledReference referenceOnGrid(io::ReferenceTable t, double gridRateHz, const std::string& name,
+                                           std::vector<std::string>* notes) {
+  if (t.size() >= 2) {
+    const double rate = double(t.size() - 1) / (t.time.back() - t.time.front());
+    if (std::isfinite(rate) && std::abs(rate - gridRateHz) > 1e-3 * gridRateHz) {
+      t = io::resampleReference(t, gridRateHz);
+      if (notes) {
+        char text[160];
+        std::snprintf(text, sizeof text, ": %.3f Hz optical frames resampled to the IMU grid's %.3f Hz", rate, gridRateHz);
+        notes->push_back(name + text);
+      }
+    }
+  }
+  return io::fillReferenceGaps(t);
+}
+
 /// The misalignments refined on the trial's rotation axes (pipeline/trial_misalignment.hpp), with a note per body.
 inline void refineOnTrial(KneeResult& r, const io::ReferenceTable& ref) {
   try {
@@ -229,9 +250,12 @@ inline KneeResult runKnee(const KneeInputs& in) {
     r.misalignment = readMisalignment(*in.misalignment);
   } else if (in.alignmentDir) {
     try {
-      const AlignmentEstimate e =
-          estimateMisalignment(io::readSynchronisedSession(*in.alignmentDir),
-                               io::fillReferenceGaps(io::readReferenceCsv(*in.alignmentDir / "reference.csv")).table);
+      const io::SyncedRecording alignment = io::readSynchronisedSession(*in.alignmentDir);
+      const std::filesystem::path alignmentReference = *in.alignmentDir / "reference.csv";
+      const AlignmentEstimate e = estimateMisalignment(
+          alignment, referenceOnGrid(io::readReferenceCsv(alignmentReference), alignment.rateHz,
+                                     alignmentReference.string(), &r.notes)
+                         .table);
       r.misalignment = {e.thigh.rotation,     e.shank.rotation,     in.alignmentDir->string() + " (closed form)",
                         e.thighAccelerometer, e.shankAccelerometer, e.thighPrior(),
                         e.shankPrior(),       std::nullopt};
@@ -265,10 +289,22 @@ inline KneeResult runKnee(const KneeInputs& in) {
     thighJob();
     shank.get();
   });
+  // The paper's gyro-offset window needs 6.5 s of stillness before pedalling; a shorter still part shortens it
+  // (findKneeWindows), and the paper's two methods then start from a noisier offset.
+  const Eigen::Index nc = std::min(r.angles.windows.ncThigh.length, r.angles.windows.ncShank.length);
+  if (nc < kp.ncLength) {
+    char text[240];
+    std::snprintf(text, sizeof text,
+                  "the still part before pedalling is %.1f s, shorter than the %.1f s gyro-offset window (Nc) of "
+                  "the paper's methods: Nc shortened to %.1f s, their offsets are noisier (the robust method learns its own)",
+                  double(r.angles.windows.ns.end()) / r.grid.rateHz, double(kp.ncLength) / r.grid.rateHz,
+                  double(nc) / r.grid.rateHz);
+    r.notes.push_back(text);
+  }
   if (in.reference) {
     if (!in.misalignment && !in.alignmentDir)
       r.notes.push_back("no misalignment given (--misalignment or alignment/): the optical rotations are used as they are");
-    const io::FilledReference ref = io::fillReferenceGaps(reference.get());
+    const io::FilledReference ref = referenceOnGrid(reference.get(), r.grid.rateHz, in.reference->string(), &r.notes);
     for (const io::ReferenceGap& g : ref.gaps)
       r.notes.push_back(in.reference->string() + ": " + g.channel + " occluded for " + std::to_string(g.frames) +
                         " frames from t = " + std::to_string(g.startTime) + " s (left out)");
@@ -361,12 +397,22 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
   }
   // knee_vs_crank.csv: the rows inside a cycle with a crank angle, the three columns Figure 8 needs
   // (gnuplot reads it in a fraction of the time angles.csv takes)
-  std::string kneeVsCrank = std::string("crank_deg,") + (withRef ? "knee_reference_deg" : "knee_robust_deg") + ",cycle\n";
-  if (withRef) {
+  // Without a reference there is no pedal marker: the robust angle against the cycle's phase instead (0 to 360°
+  // from the knee maximum that starts the cycle to the next, in samples).
+  std::string kneeVsCrank = withRef ? "crank_deg,knee_reference_deg,cycle\n" : "cycle_phase_deg,knee_robust_deg,cycle\n";
+  {
     for (std::size_t k = 0; k < rows.size(); ++k) {
-      const double crank = r.reference->crankDeg(static_cast<Eigen::Index>(k));
-      const double knee = r.reference->referenceDeg(static_cast<Eigen::Index>(k));
-      if (cycleOf[k] < 0 || !std::isfinite(crank) || !std::isfinite(knee)) continue;
+      if (cycleOf[k] < 0) continue;
+      double crank = 0, knee = 0;
+      if (withRef) {
+        crank = r.reference->crankDeg(static_cast<Eigen::Index>(k));
+        knee = r.reference->referenceDeg(static_cast<Eigen::Index>(k));
+      } else {
+        const auto& cy = r.cycles.cycles()[static_cast<std::size_t>(cycleOf[k])];
+        crank = 360.0 * double(static_cast<Eigen::Index>(k) - cy.begin) / double(cy.end - cy.begin);
+        knee = r.angles.robustDeg(rows[k]);
+      }
+      if (!std::isfinite(crank) || !std::isfinite(knee)) continue;
       detail::appendNumber(kneeVsCrank, crank);
       kneeVsCrank += ',';
       detail::appendNumber(kneeVsCrank, knee);
@@ -447,32 +493,45 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
   }
   const std::string figure8 = std::string("plot 'knee_vs_crank.csv' every ::1 using 1:2:3 with dots lc palette title '") +
                               (withRef ? "reference" : "robust") + "'\n";
+  // Figures 6-7 (the RMSE per cycle with each method's mean) need the reference; without one, the knee extremes
+  // and the cadence per cycle, which is what a cyclist at home gets
+  const std::string perCycle =
+      withRef ? "  set terminal pngcairo size 1000,600\n  set output 'rmse_per_cycle.png'\n"
+                "  set xlabel 'cycle'\n  set ylabel 'RMSE (deg)'\n"
+                "  plot 'cycles.csv' every ::1 using 1:7 with linespoints lc 1 title 'detrend', '' every ::1 using 1:8 with "
+                "linespoints lc 2 title 'imufilter', '' every ::1 using 1:9 with linespoints lc 3 title 'robust'" +
+                    meanLines +
+                    "\n"
+                    "  set terminal svg size 1000,600\n  set output 'rmse_per_cycle.svg'\n  replot\n"
+              : "  set terminal pngcairo size 1000,600\n  set output 'knee_per_cycle.png'\n"
+                "  set xlabel 'cycle'\n  set ylabel 'knee angle (deg)'\n  set y2label 'cadence (rpm)'\n"
+                "  set ytics nomirror\n  set y2tics\n"
+                "  plot 'cycles.csv' every ::1 using 1:5 with lines lc 1 title 'knee maximum', '' every ::1 using 1:6 with "
+                "lines lc 2 title 'knee minimum', '' every ::1 using 1:4 axes x1y2 with lines lc 3 title 'cadence'\n"
+                "  set terminal svg size 1000,600\n  set output 'knee_per_cycle.svg'\n  replot\n";
   // Two parts that gnuplot can draw at once (drawPlots runs part=1 and part=2 side by side; Figure 8's 100k
   // points take most of the time in each format); without `part` the script draws everything.
   const std::string script = std::string("# gnuplot knee.gp (in this directory)\n") +
       "# gnuplot -e 'part=1' knee.gp: Figure 8 as PNG and the RMSE plot; part=2: Figure 8 as SVG\n"
       "if (!exists('part')) part = 0\n"
       "set datafile separator ','\nset key outside\n"
-      "set xlabel 'crank angle (deg)'\nset ylabel 'knee angle (deg)'\n"
+      "set xlabel '" + std::string(withRef ? "crank angle (deg)" : "cycle phase (deg, from the knee maximum)") +
+      "'\nset ylabel 'knee angle (deg)'\n"
       // Figure 8: coloured by cycle (the palette runs from the first cycle to the last)
       "set cblabel 'cycle'\nset cbrange [0:*]\nset palette rgbformulae 33,13,10\n"
       "if (part != 2) {\n  set terminal pngcairo size 1000,600\n  set output 'knee_vs_crank.png'\n  " + figure8 + "}\n"
       "if (part != 1) {\n  set terminal svg size 1000,600\n  set output 'knee_vs_crank.svg'\n  " + figure8 + "}\n"
       "if (part != 2) {\n"
-      "  unset colorbox\n"
-      "  set terminal pngcairo size 1000,600\n  set output 'rmse_per_cycle.png'\n"
-      "  set xlabel 'cycle'\n  set ylabel 'RMSE (deg)'\n"
-      // Figures 6-7: the RMSE per cycle with the mean line of each method
-      "  plot 'cycles.csv' every ::1 using 1:7 with linespoints lc 1 title 'detrend', '' every ::1 using 1:8 with "
-      "linespoints lc 2 title 'imufilter', '' every ::1 using 1:9 with linespoints lc 3 title 'robust'" +
-      meanLines + "\n"
-      "  set terminal svg size 1000,600\n  set output 'rmse_per_cycle.svg'\n  replot\n}\n";
+      "  unset colorbox\n" + perCycle + "}\n";
   // The plot inputs first; gnuplot then draws (on another core) while angles.csv and summary.json are written.
   io::csvtext::writeFileAtomically(dir / "knee_vs_crank.csv", kneeVsCrank);
   io::csvtext::writeFileAtomically(dir / "cycles.csv", cycles);
   io::csvtext::writeFileAtomically(dir / "knee.gp", script);
   std::future<void> plots;
-  if (draw) plots = std::async(std::launch::async, [dir, quiet] { drawPlots(dir, quiet); });
+  // no cycle, nothing to plot (gnuplot refuses an empty data file)
+  if (draw && r.cycles.cycles().empty() && !quiet)
+    std::fprintf(stderr, "knee: no crank cycle found in %s; no plots drawn\n", dir.string().c_str());
+  else if (draw) plots = std::async(std::launch::async, [dir, quiet] { drawPlots(dir, quiet); });
   try {
     io::csvtext::writeFileAtomically(dir / "angles.csv", angles);
     io::csvtext::writeFileAtomically(dir / "summary.json", s.dump(2) + "\n");

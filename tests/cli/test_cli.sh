@@ -171,5 +171,27 @@ printf '{"thigh": {"rotation": %s}, "shank": {"rotation": %s, "fit_covariance": 
 expect 1 "bad_cov_text.json: shank.fit_covariance[2][2]: expected a number" -- knee --session s1 --misalignment bad_cov_text.json --out k_bad
 check "knee wrote nothing for refused covariances" test ! -e k_bad
 
+# ---- a reference at another frame rate (120 Hz beside the 100 Hz IMU grid) is resampled onto the grid's rate
+# (docs/file-formats.md): the same cycles as the truth, the cadence within 0.5 rpm of it (issue 10's bound)
+json_number() {  # json_number FILE KEY: the first number after "KEY":
+  grep -o "\"$2\": [-0-9.e+]*" "$1" | head -1 | sed 's/.*: //'
+}
+expect 2 "--reference-rate: '5' is not a frame rate in [10, 1000] Hz" -- simulate --reference-rate 5 --out s120
+check "nothing written for a refused --reference-rate" test ! -e s120
+expect 0 "" -- simulate --minutes 2 --seed 5 --reference-rate 120 --out s120
+check "the simulated reference is at 120 Hz" awk -F, 'NR == 2 {t0 = $1} NR == 122 {exit !($1 - t0 > 0.99 && $1 - t0 < 1.01)}' s120/reference.csv
+expect 0 "s120/alignment/reference.csv: 120.000 Hz optical frames resampled to the IMU grid's 100.000 Hz" -- align --session s120 --out s120/mis.json
+expect 0 "s120/reference.csv: 120.000 Hz optical frames resampled to the IMU grid's 100.000 Hz" -- knee --session s120 --misalignment s120/mis.json --out k120
+check "120 Hz reference: every true cycle found" test "$(json_number k120/summary.json cycles)" = "$(json_number s120/truth.json cycles)"
+check "120 Hz reference: cadence within 0.5 rpm of the truth" awk -v a="$(json_number k120/summary.json mean)" -v b="$(json_number s120/truth.json cadence_mean_rpm)" 'BEGIN {d = a - b; exit !(d < 0.5 && d > -0.5)}'
+check "120 Hz reference: robust per-cycle RMSE below 1.5 deg (issue 10's bound)" awk -v r="$(grep -A2 '"robust"' k120/summary.json | grep -o '"mean": [0-9.e+-]*' | head -1 | sed 's/.*: //')" 'BEGIN {exit !(r > 0 && r < 1.5)}'
+# ---- without a reference, the plots show the robust angle against the cycle's phase and the extremes per cycle
+expect 0 "" -- knee --thigh-acc s1/thigh_acc.csv --thigh-gyro s1/thigh_gyro.csv --shank-acc s1/shank_acc.csv --shank-gyro s1/shank_gyro.csv --out k_home
+check "no-reference knee_vs_crank.csv has rows" test "$(wc -l < k_home/knee_vs_crank.csv)" -gt 1000
+check "no-reference plot script draws the knee per cycle" grep -q "knee_per_cycle.png" k_home/knee.gp
+if command -v gnuplot >/dev/null 2>&1; then
+  check "no-reference plots drawn without a gnuplot failure" bash -c "! grep -q 'gnuplot failed' stderr.txt && test -s k_home/knee_vs_crank.png -a -s k_home/knee_per_cycle.svg"
+fi
+
 echo "cli: $cases cases, $failures failed"
 [[ $failures -eq 0 ]]

@@ -8,6 +8,10 @@
 ///    reference; the last three cycles are not used. Mean and ±2·SD over the used
 ///    cycles, for the whole trial and for the last 10 used cycles (Table 2).
 ///  - Cadence per cycle 60·fs / (samples from peak to peak) rpm; mean ± 2·SD (Table 1).
+///    When the rows are a selection of the samples (the LCSS keeps only matched pairs,
+///    and drops a fifth to a third of them), the samples between peaks are counted on the
+///    grid the rows came from (segment's `sampleOfRow`), not as rows: rows would
+///    overstate the cadence by the fraction dropped inside the cycle.
 ///  - Knee maximum: the values of the peaks with prominence >= 10°; knee minimum:
 ///    the values of the valleys with prominence >= 9°; mean ± 2·SD (Table 1).
 /// SD is the sample standard deviation (N − 1, MATLAB's std); 0 for one value.
@@ -92,12 +96,28 @@ public:
   /// or a non-finite sample (named), leaving the previous state unchanged.
   template <class Derived>
   void segment(const Eigen::MatrixBase<Derived>& reference) {
+    segment(reference, std::vector<Eigen::Index>{});
+  }
+
+  /// As segment(reference), for rows that are a selection of the samples of a grid at
+  /// Params::sampleRate: sampleOfRow[i] is row i's sample on that grid (strictly increasing,
+  /// one per row), and the cadence counts the grid's samples from peak to peak. An empty
+  /// sampleOfRow means row i is sample i. Throws imujoint::Error, naming the row, for a
+  /// size mismatch or a sample that does not increase, leaving the previous state unchanged.
+  template <class Derived>
+  void segment(const Eigen::MatrixBase<Derived>& reference, std::vector<Eigen::Index> sampleOfRow) {
     IMUJOINT_CHECK(reference.rows() == 1 || reference.cols() == 1 || reference.size() == 0,
                    "CycleSegmenter::segment: reference is ", reference.rows(), "×", reference.cols(),
                    "; expected a vector");
     for (Eigen::Index i = 0; i < reference.size(); ++i)
       IMUJOINT_CHECK(std::isfinite(reference(i)), "CycleSegmenter::segment: reference: non-finite value ",
                      reference(i), " at sample ", i, "; expected finite angles (fill optical gaps first)");
+    IMUJOINT_CHECK(sampleOfRow.empty() || static_cast<Eigen::Index>(sampleOfRow.size()) == reference.size(),
+                   "CycleSegmenter::segment: ", sampleOfRow.size(), " sample numbers for ", reference.size(),
+                   " rows; expected one per row (or none)");
+    for (std::size_t i = 1; i < sampleOfRow.size(); ++i)
+      IMUJOINT_CHECK(sampleOfRow[i] > sampleOfRow[i - 1], "CycleSegmenter::segment: sample ", sampleOfRow[i],
+                     " at row ", i, " after sample ", sampleOfRow[i - 1], "; expected strictly increasing samples");
     Series<Scalar> ref = reference;
     const auto peaks = findPeaks(ref, params_.cycleProminence);
     std::vector<Cycle> cycles;
@@ -110,6 +130,7 @@ public:
     for (std::size_t k = 0; k < minima.size(); ++k) minValues(static_cast<Eigen::Index>(k)) = minima[k].value;
     // Commit: every check and allocation that can fail has happened.
     reference_ = std::move(ref);
+    sampleOfRow_ = std::move(sampleOfRow);
     cycles_ = std::move(cycles);
     kneeMaximum_ = cycleStats(maxValues);
     kneeMinimum_ = cycleStats(minValues);
@@ -122,13 +143,18 @@ public:
     return std::max<Eigen::Index>(0, static_cast<Eigen::Index>(cycles_.size()) - params_.excludedLastCycles);
   }
 
-  /// [rpm] cadence of every cycle, 60·fs / (end − begin).
+  /// [rpm] cadence of every cycle, 60·fs / (samples from begin to end: end − begin, or on the grid of
+  /// segment's sampleOfRow).
   Series<Scalar> cadenceRpm() const {
     Series<Scalar> c(static_cast<Eigen::Index>(cycles_.size()));
     for (std::size_t k = 0; k < cycles_.size(); ++k)
       c(static_cast<Eigen::Index>(k)) =
-          Scalar(60) * params_.sampleRate / Scalar(cycles_[k].end - cycles_[k].begin);
+          Scalar(60) * params_.sampleRate / Scalar(sample(cycles_[k].end) - sample(cycles_[k].begin));
     return c;
+  }
+  /// The grid sample of row `row` of the last segment() (the row itself without sampleOfRow).
+  Eigen::Index sample(Eigen::Index row) const {
+    return sampleOfRow_.empty() ? row : sampleOfRow_[static_cast<std::size_t>(row)];
   }
   /// [rpm] mean ± 2·SD of the cadence over every cycle.
   CycleStats<Scalar> cadence() const { return cycleStats(cadenceRpm()); }
@@ -179,6 +205,7 @@ public:
   /// Forgets the segmented reference and its cycles.
   void reset() {
     reference_.resize(0);
+    sampleOfRow_.clear();
     cycles_.clear();
     kneeMaximum_ = CycleStats<Scalar>{};
     kneeMinimum_ = CycleStats<Scalar>{};
@@ -203,6 +230,7 @@ private:
 
   Params params_;
   Series<Scalar> reference_;
+  std::vector<Eigen::Index> sampleOfRow_;  ///< empty: row i is sample i
   std::vector<Cycle> cycles_;
   CycleStats<Scalar> kneeMaximum_, kneeMinimum_;
 };

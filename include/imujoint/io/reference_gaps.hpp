@@ -26,6 +26,7 @@
 /// so 10 occluded frames at 100 Hz (the default; h = 0.11 s) can cost up to ≈ 5°:
 /// longer runs are left to the user (a large maxGapFrames reproduces the paper,
 /// which fills every run).
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -81,13 +82,12 @@ inline bool nearestRotation(const Mat3<double>& m, Mat3<double>& r, double minDe
   return true;
 }
 
-/// Fills occluded runs of up to p.maxGapFrames frames (see the file comment) and
-/// reports the rest. Throws imujoint::Error, before changing anything, for
-/// mismatched sizes, times that are not finite and increasing, infinite entries or
-/// a negative maxGapFrames.
-inline FilledReference fillReferenceGaps(const ReferenceTable& t, const ReferenceGapParams& p = {}) {
+namespace detail {
+
+/// Throws imujoint::Error, naming the frame, for a table whose columns differ in length, whose times are
+/// not finite and strictly increasing, or which holds an infinite entry.
+inline void checkReferenceTable(const ReferenceTable& t) {
   const std::size_t n = t.time.size();
-  IMUJOINT_CHECK(p.maxGapFrames >= 0, "ReferenceGapParams.maxGapFrames = ", p.maxGapFrames, ": expected >= 0");
   IMUJOINT_CHECK(t.thigh.size() == n && t.shank.size() == n && static_cast<std::size_t>(t.pedal.rows()) == n,
                  "reference: ", n, " times but ", t.thigh.size(), " thigh, ", t.shank.size(), " shank and ",
                  t.pedal.rows(), " pedal rows; expected one of each per frame");
@@ -100,6 +100,18 @@ inline FilledReference fillReferenceGaps(const ReferenceTable& t, const Referenc
                    "reference: infinite entry at frame ", k, " (time ", t.time[k],
                    " s); expected finite numbers or NaN (occluded)");
   }
+}
+
+}  // namespace detail
+
+/// Fills occluded runs of up to p.maxGapFrames frames (see the file comment) and
+/// reports the rest. Throws imujoint::Error, before changing anything, for
+/// mismatched sizes, times that are not finite and increasing, infinite entries or
+/// a negative maxGapFrames.
+inline FilledReference fillReferenceGaps(const ReferenceTable& t, const ReferenceGapParams& p = {}) {
+  const std::size_t n = t.time.size();
+  IMUJOINT_CHECK(p.maxGapFrames >= 0, "ReferenceGapParams.maxGapFrames = ", p.maxGapFrames, ": expected >= 0");
+  detail::checkReferenceTable(t);
   FilledReference out;
   out.table = t;
   const auto maxRun = static_cast<std::size_t>(p.maxGapFrames);
@@ -157,6 +169,61 @@ inline FilledReference fillReferenceGaps(const ReferenceTable& t, const Referenc
         }
         return true;
       });
+  return out;
+}
+
+/// The table on a uniform grid of `rateHz` frames per second of its own clock: frames at
+/// t_0 + j/rateHz from its first frame's time to its last. The pipeline pairs IMU samples
+/// with optical frames by index, so a reference recorded at another rate (120 Hz beside a
+/// 100 Hz IMU grid) must be brought to the grid's rate first. Each grid frame comes from the
+/// two frames around it as fillReferenceGaps() fills a gap (rigid bodies: the matrix
+/// elements interpolated, then the nearest rotation; the pedal linearly), and is NaN where
+/// either is occluded or they are more than 1.5 of the table's median frame steps apart
+/// (rows missing from the file): fillReferenceGaps() on the result fills the short runs and
+/// reports the long ones. Throws imujoint::Error, before anything is computed, for a rate
+/// that is not finite and positive, fewer than two frames, or a table fillReferenceGaps()
+/// refuses.
+inline ReferenceTable resampleReference(const ReferenceTable& t, double rateHz) {
+  IMUJOINT_CHECK(std::isfinite(rateHz) && rateHz > 0.0, "resampleReference: rate ", rateHz,
+                 " Hz; expected a finite rate > 0");
+  const std::size_t n = t.time.size();
+  IMUJOINT_CHECK(n >= 2, "resampleReference: ", n, " optical frames; expected at least 2");
+  detail::checkReferenceTable(t);
+  std::vector<double> steps(n - 1);
+  for (std::size_t k = 1; k < n; ++k) steps[k - 1] = t.time[k] - t.time[k - 1];
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+  const double maxBridge = 1.5 * steps[steps.size() / 2];
+  const double step = 1.0 / rateHz, span = t.time.back() - t.time.front();
+  // frames j = 0..m-1 with j·step <= span (a hair of rounding allowed, so the last frame is kept)
+  const auto m = static_cast<std::size_t>(std::floor(span / step * (1.0 + 1e-12))) + 1;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  ReferenceTable out;
+  out.time.resize(m);
+  out.thigh.assign(m, Mat3<double>::Constant(nan));
+  out.shank.assign(m, Mat3<double>::Constant(nan));
+  out.pedal.setConstant(static_cast<Eigen::Index>(m), 3, nan);
+  std::size_t a = 0;  // frames a, a + 1 bracket the grid time
+  for (std::size_t j = 0; j < m; ++j) {
+    const double time = t.time.front() + double(j) * step;
+    out.time[j] = time;
+    while (a + 2 < n && t.time[a + 1] <= time) ++a;
+    const std::size_t b = a + 1;
+    const double w = std::clamp((time - t.time[a]) / (t.time[b] - t.time[a]), 0.0, 1.0);
+    // at a frame's own time that frame alone (no neighbour needed); else both, close enough
+    const bool exactA = w == 0.0, exactB = w == 1.0, bridged = t.time[b] - t.time[a] <= maxBridge;
+    const auto row = static_cast<Eigen::Index>(j);
+    for (std::vector<Mat3<double>> ReferenceTable::*body : {&ReferenceTable::thigh, &ReferenceTable::shank}) {
+      const Mat3<double>& ra = (t.*body)[a];
+      const Mat3<double>& rb = (t.*body)[b];
+      Mat3<double>& dst = (out.*body)[j];
+      if (exactA || exactB) dst = exactA ? ra : rb;
+      else if (bridged && ra.allFinite() && rb.allFinite() && !nearestRotation(Mat3<double>((1.0 - w) * ra + w * rb), dst))
+        dst.setConstant(nan);
+    }
+    const auto pa = t.pedal.row(static_cast<Eigen::Index>(a)), pb = t.pedal.row(static_cast<Eigen::Index>(b));
+    if (exactA || exactB) out.pedal.row(row) = exactA ? pa : pb;
+    else if (bridged) out.pedal.row(row) = (1.0 - w) * pa + w * pb;  // NaN stays NaN
+  }
   return out;
 }
 

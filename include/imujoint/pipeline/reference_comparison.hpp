@@ -8,6 +8,7 @@
 /// windows of 5,000), cycles on the reference and the statistics of the
 /// paper's Tables 1–2. Without a reference, cycles come from the robust IMU
 /// angle (cyclistCycles). Composition only.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -83,6 +84,21 @@ struct ReferenceComparison {
 };
 
 namespace detail {
+
+/// Throws imujoint::Error, naming `what`, unless the optical frames' median step is that of `rateHz` within
+/// 0.1 % (clocks differ by parts per million; more is another nominal rate). The comparison pairs IMU samples
+/// with frames by index, so a 120 Hz reference beside a 100 Hz grid would pair them ever further apart.
+template <class Times>
+void checkFrameRate(const Times& time, double rateHz, const char* what) {
+  if (time.size() < 2) return;  // the callers' own size checks name that case
+  std::vector<double> steps(time.size() - 1);
+  for (std::size_t k = 1; k < time.size(); ++k) steps[k - 1] = time[k] - time[k - 1];
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+  const double frameRate = 1.0 / steps[steps.size() / 2];
+  IMUJOINT_CHECK(std::abs(frameRate - rateHz) <= 1e-3 * rateHz, what, ": optical frames at ", frameRate,
+                 " Hz (median step) but the IMU grid at ", rateHz,
+                 " Hz; expected the same rate (io::resampleReference brings the reference to it)");
+}
 
 /// A copy with every NaN replaced by `value` (cross-correlation and LCSS accept only finite input).
 inline Series<double> withNanAs(const Series<double>& x, double value) {
@@ -175,6 +191,7 @@ ReferenceComparison compareWithReference(const KneeMethodAngles& imu, const Tabl
                                                 const Mat3<double>& thighMiss, const Mat3<double>& shankMiss,
                                                 const ReferenceComparisonParams& p = {}) {
   p.validate();
+  detail::checkFrameRate(ref.time, p.cycles.sampleRate, "compareWithReference");
   ReferenceComparison out;
   out.cycles = CycleSegmenter<double>(p.cycles);
   const Series<double> refDeg = referenceKneeDeg(ref, thighMiss, shankMiss, p.compensation);
@@ -235,8 +252,8 @@ ReferenceComparison compareWithReference(const KneeMethodAngles& imu, const Tabl
     out.referenceDeg(r) = std::isfinite(fine) ? fine : refDeg(j);
     out.crankDeg(r) = std::isfinite(crank(j)) ? figureCrankAngleDeg(crank(j)) : crank(j);
   }
-  // Cycles and statistics (§7) on the reference.
-  out.cycles.segment(out.referenceDeg);
+  // Cycles and statistics (§7) on the reference; the cadence on the IMU grid, which the LCSS rows thin out.
+  out.cycles.segment(out.referenceDeg, out.imuIndex);
   out.cycleRmseDeg = out.cycles.rmse(out.methodsDeg);
   out.rmse = out.cycles.rmseSummary(out.methodsDeg);
   return out;
