@@ -11,40 +11,20 @@
 #include <filesystem>
 #include <utility>
 
+#include "session_files.hpp"
 #include "support.hpp"
 
 using namespace imujoint;
 
 namespace {
 
-struct Loaded {
-  sim::Session session;
-  io::SyncedRecording grid;
-  io::ReferenceTable reference;
-};
+using Loaded = test::SessionFiles;
+using test::recordingOf;
 
 Loaded load(double minutes, std::uint64_t seed) {
   sim::SessionParams p;
   p.protocol.pedallingMinutes = minutes;
-  p.protocol.alignment = false;
-  Loaded l{sim::simulate(p, seed), {}, {}};
-  const auto dir = std::filesystem::temp_directory_path() / ("imujoint_refcmp_" + std::to_string(seed));
-  std::filesystem::remove_all(dir);
-  sim::writeSession(l.session, dir.string());
-  l.grid = io::readSynchronisedSession(dir);
-  l.reference = io::fillReferenceGaps(io::readReferenceCsv(dir / "reference.csv")).table;
-  std::filesystem::remove_all(dir);
-  return l;
-}
-
-TwoImuRecording recordingOf(const io::SyncedRecording& g) {
-  TwoImuRecording r;
-  r.rateHz = g.rateHz;
-  r.thighAcc = g.thighAcc;
-  r.thighGyro = g.thighGyro;
-  r.shankAcc = g.shankAcc;
-  r.shankGyro = g.shankGyro;
-  return r;
+  return test::sessionThroughFiles(p, seed, "refcmp");
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 // imujoint knee --session DIR [DIR...] | --thigh-acc F --thigh-gyro F --shank-acc F --shank-gyro F
-//               [--reference F] [--misalignment F] [--keep-misalignment] --out DIR [--quiet]
+//               [--reference F] [--misalignment F] [--keep-misalignment] [--keep-clocks] --out DIR [--quiet]
 // The paper's whole method on recorded sessions (docs/file-formats.md for the outputs); several
 // sessions run in parallel on all cores, one output folder each (DIR/<session name>).
 #include <atomic>
@@ -21,7 +21,7 @@ struct KneeOptions {
   std::vector<std::string> sessions;
   ImuFileOptions files;
   std::string reference, misalignment, out;
-  bool quiet = false, keepMisalignment = false;
+  bool quiet = false, keepMisalignment = false, keepClocks = false;
 };
 
 void printSummary(const KneeResult& r, const std::string& name) {
@@ -93,6 +93,8 @@ void addKneeCommand(CLI::App& app) {
   cmd->add_option("--out", o->out, "output directory (one sub-directory per session when several)")->required();
   cmd->add_flag("--keep-misalignment", o->keepMisalignment,
                 "use the misalignment as given, without refining it on the trial's rotation axes");
+  cmd->add_flag("--keep-clocks", o->keepClocks,
+                "trust both devices' epochs as they are, without timing the shank against the thigh by the reference");
   cmd->add_flag("--quiet", o->quiet, "no progress or summary on the terminal");
   cmd->callback([o]() {
     std::vector<std::pair<KneeInputs, std::filesystem::path>> jobs;
@@ -103,16 +105,18 @@ void addKneeCommand(CLI::App& app) {
         if (!o->reference.empty()) in.reference = o->reference;
         if (!o->misalignment.empty()) in.misalignment = o->misalignment;
         in.refineMisalignment = !o->keepMisalignment;
+        in.alignDeviceClocks = !o->keepClocks;
         const std::string name = std::filesystem::path(s).lexically_normal().filename().string();
         jobs.emplace_back(in, o->sessions.size() == 1 ? out : out / (name.empty() ? "session" : name));
       }
     } else {
       if (!o->files.complete())
         throw CLI::ValidationError("knee", "give --session DIR, or all four of --thigh-acc --thigh-gyro --shank-acc --shank-gyro");
-      KneeInputs in{o->files.thighAcc, o->files.thighGyro, o->files.shankAcc, o->files.shankGyro, {}, {}, {}, true};
+      KneeInputs in{o->files.thighAcc, o->files.thighGyro, o->files.shankAcc, o->files.shankGyro, {}, {}, {}, true, true};
       if (!o->reference.empty()) in.reference = o->reference;
       if (!o->misalignment.empty()) in.misalignment = o->misalignment;
       in.refineMisalignment = !o->keepMisalignment;
+      in.alignDeviceClocks = !o->keepClocks;
       jobs.emplace_back(in, out);
     }
     runKneeSessions(jobs, o->quiet);

@@ -22,6 +22,7 @@ namespace {
 struct SimulateOptions {
   double minutes = 5.0;
   double referenceRate = 100.0;  // [Hz] optical frame rate of reference.csv (trial and alignment recording)
+  double shankClockPpm = 0.0;    // [ppm] the shank device's clock against the thigh's
   std::string seed = "1";  // text, checked and converted by parseSeed()
   bool force = false;
   std::string out;
@@ -65,6 +66,10 @@ void addCommonOptions(CLI::App* cmd, SimulateOptions& o) {
                   "optical frame rate of reference.csv in Hz (10 to 1000; the IMUs stay at 100 Hz)")
       ->capture_default_str()
       ->check(numberIn(10.0, 1000.0, "is not a frame rate in [10, 1000] Hz"), "HZ");
+  cmd->add_option("--shank-clock-ppm", o.shankClockPpm,
+                  "the shank device's clock runs fast by this against the thigh's (-1000 to 1000 ppm)")
+      ->capture_default_str()
+      ->check(numberIn(-1000.0, 1000.0, "is not a clock rate in [-1000, 1000] ppm"), "PPM");
   cmd->add_flag("--force", o.force, "replace the output directory when it exists and is not empty (all its files)");
 }
 
@@ -80,6 +85,7 @@ sim::SessionSummary simulateAndWrite(const SimulateOptions& o, const std::filesy
   sim::SessionParams params;
   params.protocol.pedallingMinutes = o.minutes;
   params.optical.rateHz = o.referenceRate;
+  params.clock.shankClockPpm = o.shankClockPpm;
   const auto t0 = std::chrono::steady_clock::now();
   // Sample by sample to the files: constant memory for any --minutes (the in-memory
   // Session of a 10-hour session would need 4.4 GB).

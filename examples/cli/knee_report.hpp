@@ -41,10 +41,11 @@ struct KneeInputs {
   std::optional<std::filesystem::path> alignmentDir;  ///< the five files of an alignment recording
   std::optional<std::filesystem::path> misalignment;  ///< misalignment.json of `imujoint align`
   bool refineMisalignment = true;  ///< refine it on the trial's rotation axes (pipeline/trial_misalignment.hpp)
+  bool alignDeviceClocks = true;   ///< time the shank device against the thigh's by the reference (device_clock.hpp)
 
   static KneeInputs fromSession(const std::filesystem::path& dir) {
     KneeInputs in{dir / "thigh_acc.csv", dir / "thigh_gyro.csv", dir / "shank_acc.csv", dir / "shank_gyro.csv",
-                  {}, {}, {}, true};
+                  {}, {}, {}, true, true};
     if (std::filesystem::exists(dir / "reference.csv")) in.reference = dir / "reference.csv";
     if (std::filesystem::exists(dir / "alignment" / "reference.csv")) in.alignmentDir = dir / "alignment";
     return in;
@@ -182,6 +183,8 @@ struct KneeResult {
   std::optional<ReferenceComparison> reference;
   CycleSegmenter<double> cycles{ReferenceComparisonParams::degreeCycles()};  ///< on the reference, else the robust angle
   Misalignments misalignment;
+  std::optional<DeviceClockEstimate> deviceClock;  ///< the shank device's clock against the thigh's (with a reference)
+  bool deviceClockApplied = false;                 ///< the shank's streams were shifted by it
   std::vector<std::string> notes;  ///< gaps and other things the user should know
 };
 
@@ -238,6 +241,39 @@ inline KneeResult runKnee(const KneeInputs& in) {
   if (in.reference) reference = std::async(std::launch::async, io::readReferenceCsv, *in.reference);
   r.grid = io::synchroniseDevices(thighAcc.get(), thighGyro.get(), shankAcc.get(), shankGyro.get());
   for (const io::StreamGap& g : r.grid.gaps) r.notes.push_back(io::describeGap(g, r.grid.utcOffsetMinutes));
+  // The reference on the grid's rate, and by it the shank device's clock against the thigh's (device_clock.hpp):
+  // before any method reads the grid, so all of them pair the two devices' samples at the same instants.
+  std::optional<io::FilledReference> ref;
+  if (in.reference) {
+    ref = referenceOnGrid(reference.get(), r.grid.rateHz, in.reference->string(), &r.notes);
+    if (in.alignDeviceClocks) {
+      try {
+        r.deviceClock = estimateDeviceClock(r.grid, ref->table);
+      } catch (const Error& e) {
+        r.notes.push_back(std::string("device clocks not compared: ") + e.what());
+      }
+    }
+    if (r.deviceClock) {
+      const DeviceClockEstimate& c = *r.deviceClock;
+      char text[320];
+      if (!c.note.empty()) {
+        r.notes.push_back("device clocks not compared: " + c.note);
+      } else {
+        const double ms = 1000.0 / c.rateHz;
+        std::snprintf(text, sizeof text,
+                      "shank device clock against the thigh's, timed by the reference: fast by %+.1f ± %.1f ppm, ahead by "
+                      "%+.2f ± %.2f ms at mid-trial (%d windows); %s",
+                      c.shankFastPpm(), c.rateSigma * 1e6, c.shankAheadMs(), c.offsetSigma * ms, c.windows,
+                      c.significant ? "shank samples shifted to the thigh's instants"
+                                      : "not shifted (within 3 of its SDs, or below 0.2 ms, throughout)");
+        r.notes.push_back(text);
+        if (c.significant) {
+          shiftShank(r.grid, c);
+          r.deviceClockApplied = true;
+        }
+      }
+    }
+  }
   TwoImuRecording rec;
   rec.rateHz = r.grid.rateHz;
   rec.thighAcc = r.grid.thighAcc;
@@ -304,12 +340,11 @@ inline KneeResult runKnee(const KneeInputs& in) {
   if (in.reference) {
     if (!in.misalignment && !in.alignmentDir)
       r.notes.push_back("no misalignment given (--misalignment or alignment/): the optical rotations are used as they are");
-    const io::FilledReference ref = referenceOnGrid(reference.get(), r.grid.rateHz, in.reference->string(), &r.notes);
-    for (const io::ReferenceGap& g : ref.gaps)
+    for (const io::ReferenceGap& g : ref->gaps)
       r.notes.push_back(in.reference->string() + ": " + g.channel + " occluded for " + std::to_string(g.frames) +
                         " frames from t = " + std::to_string(g.startTime) + " s (left out)");
-    if (in.refineMisalignment && r.misalignment.source != "none") refineOnTrial(r, ref.table);
-    r.reference = compareWithReference(r.angles, ref.table, r.misalignment.thigh, r.misalignment.shank);
+    if (in.refineMisalignment && r.misalignment.source != "none") refineOnTrial(r, ref->table);
+    r.reference = compareWithReference(r.angles, ref->table, r.misalignment.thigh, r.misalignment.shank);
     r.cycles = r.reference->cycles;
   } else {
     r.cycles = cyclistCycles(r.angles);
@@ -462,6 +497,17 @@ inline void writeKneeOutputs(const KneeResult& r, const std::filesystem::path& d
     s["clock_offset_frames"] = detail::numberOrNull(r.reference->clockOffsetFrames);
     s["lcss_kept_fraction"] = r.reference->lcssKeptFraction;
     s["misalignment_source"] = r.misalignment.source;
+    if (r.deviceClock && r.deviceClock->note.empty()) {
+      const DeviceClockEstimate& c = *r.deviceClock;
+      const double ms = 1000.0 / c.rateHz;
+      s["device_clock"] = {{"shank_fast_ppm", c.shankFastPpm()},
+                           {"shank_fast_ppm_sd", detail::numberOrNull(c.rateSigma * 1e6)},
+                           {"shank_ahead_ms", c.shankAheadMs()},
+                           {"shank_ahead_ms_sd", detail::numberOrNull(c.offsetSigma * ms)},
+                           {"largest_shift_ms", c.largestShiftSamples * ms},
+                           {"windows", c.windows},
+                           {"applied", r.deviceClockApplied}};
+    }
     if (r.misalignment.refinement) {
       nlohmann::json refined;
       for (const char* body : {"thigh", "shank"}) {

@@ -7,3 +7,4 @@
 #include "imujoint/pipeline/reference_comparison.hpp"
 #include "imujoint/pipeline/alignment_recording.hpp"
 #include "imujoint/pipeline/trial_misalignment.hpp"
+#include "imujoint/pipeline/device_clock.hpp"

@@ -185,6 +185,16 @@ expect 0 "s120/reference.csv: 120.000 Hz optical frames resampled to the IMU gri
 check "120 Hz reference: every true cycle found" test "$(json_number k120/summary.json cycles)" = "$(json_number s120/truth.json cycles)"
 check "120 Hz reference: cadence within 0.5 rpm of the truth" awk -v a="$(json_number k120/summary.json mean)" -v b="$(json_number s120/truth.json cadence_mean_rpm)" 'BEGIN {d = a - b; exit !(d < 0.5 && d > -0.5)}'
 check "120 Hz reference: robust per-cycle RMSE below 1.5 deg (issue 10's bound)" awk -v r="$(grep -A2 '"robust"' k120/summary.json | grep -o '"mean": [0-9.e+-]*' | head -1 | sed 's/.*: //')" 'BEGIN {exit !(r > 0 && r < 1.5)}'
+# ---- the shank device's clock against the thigh's, timed by the reference (pipeline/device_clock.hpp)
+expect 2 "--shank-clock-ppm: '2000' is not a clock rate in [-1000, 1000] ppm" -- simulate --shank-clock-ppm 2000 --out s_clock
+expect 0 "" -- simulate --minutes 2 --seed 6 --shank-clock-ppm 80 --out s_clock
+expect 0 "" -- align --session s_clock --out s_clock/mis.json --quiet
+expect 0 "shank samples shifted to the thigh's instants" -- knee --session s_clock --misalignment s_clock/mis.json --out k_clock
+check "summary.json: the shank clock 80 ppm fast within 3 of its SDs, applied" awk -v p="$(json_number k_clock/summary.json shank_fast_ppm)" -v sd="$(json_number k_clock/summary.json shank_fast_ppm_sd)" 'BEGIN {d = p - 80; exit !(d < 3 * sd && d > -3 * sd && sd < 5)}'
+check "summary.json: device_clock applied" grep -q '"applied": true' k_clock/summary.json
+expect 0 "" -- knee --session s_clock --misalignment s_clock/mis.json --keep-clocks --out k_clock_kept
+check "--keep-clocks: no device clock" bash -c "! grep -q device_clock k_clock_kept/summary.json"
+check "the shift lowers the robust RMSE" awk -v a="$(grep -A2 '"robust"' k_clock/summary.json | grep -o '"mean": [0-9.e+-]*' | head -1 | sed 's/.*: //')" -v b="$(grep -A2 '"robust"' k_clock_kept/summary.json | grep -o '"mean": [0-9.e+-]*' | head -1 | sed 's/.*: //')" 'BEGIN {exit !(a < b)}'
 # ---- without a reference, the plots show the robust angle against the cycle's phase and the extremes per cycle
 expect 0 "" -- knee --thigh-acc s1/thigh_acc.csv --thigh-gyro s1/thigh_gyro.csv --shank-acc s1/shank_acc.csv --shank-gyro s1/shank_gyro.csv --out k_home
 check "no-reference knee_vs_crank.csv has rows" test "$(wc -l < k_home/knee_vs_crank.csv)" -gt 1000

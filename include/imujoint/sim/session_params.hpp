@@ -88,6 +88,9 @@ struct ClockParams {
   int intervalMinMs = 8;       ///< [ms] shortest sample interval (uniform integer ms). Default 8.
   int intervalMaxMs = 12;      ///< [ms] longest sample interval. Default 12 (mean 10 ms = 100 Hz).
   int startDelayMaxMs = 200;   ///< [ms] each stream starts after a random delay in [0, max]. Default 200.
+  /// [ppm] the shank device's clock runs fast by this against the thigh's, from each recording's start
+  /// (two crystals: real pairs differ by up to tens of ppm); its epochs are stretched accordingly. Default 0.
+  double shankClockPpm = 0.0;
 
   /// Every stream on one exact grid: interval fixed at `intervalMs`, no start delay, so the four
   /// IMU streams share their sample times and need no resampling (tests, tutorials, benchmarks).
@@ -189,6 +192,8 @@ inline void SessionParams::validate() const {
                  ": expected 0 < min <= max ms (a zero interval is a zero sample rate)");
   IMUJOINT_CHECK(clock.startDelayMaxMs >= 0, "SessionParams.clock.startDelayMaxMs = ", clock.startDelayMaxMs,
                  ": expected >= 0");
+  IMUJOINT_CHECK(std::isfinite(clock.shankClockPpm) && std::abs(clock.shankClockPpm) <= 1000.0,
+                 "SessionParams.clock.shankClockPpm = ", clock.shankClockPpm, ": expected |ppm| <= 1000");
   IMUJOINT_CHECK(clock.utcOffsetMinutes > -24 * 60 && clock.utcOffsetMinutes < 24 * 60,
                  "SessionParams.clock.utcOffsetMinutes = ", clock.utcOffsetMinutes, ": expected within ±24 h");
   if (optical.enabled) {

@@ -11,6 +11,7 @@
 /// (sim/random.hpp). Units inside: s, m, rad, rad/s, m/s²; MetaBase units (g, deg/s)
 /// only appear in the error-model parameters, which are given in the sensor's own units.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <type_traits>
 #include <vector>
@@ -113,8 +114,11 @@ struct SessionPlan {
       double time = 0.0;
       Vec3<double> value;
       Quat<double> orientation;
+      const std::int64_t first = startEpochMs(alignment);
+      const double stretch = i == 1 ? params.clock.shankClockPpm * 1e-6 : 0.0;  // the shank device's clock
       while (clock.next(epoch, time)) {
         synth.next(time, value, orientation);
+        if (stretch != 0.0) epoch += static_cast<std::int64_t>(std::llround(double(epoch - first) * stretch));
         sink(epoch, time, value, orientation);
       }
       return synth.bias();

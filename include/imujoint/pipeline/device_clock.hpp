@@ -1,0 +1,264 @@
+#pragma once
+/// \file
+/// The shank device's clock against the thigh's, measured against the optical reference
+/// (docs/pipeline.md §1, "the two devices' clocks"). The grid of io::synchroniseDevices
+/// trusts each device's epochs; two MetaMotion clocks that run apart by tens of ppm (crystal
+/// tolerance), or were synchronised a few ms apart, put the shank's samples ever further from
+/// the thigh's (45 ppm: 55 ms after 20 minutes, beyond the method's accuracy at a knee rate of
+/// 300 °/s). With a reference each IMU can be timed against its own rigid body:
+///  - per body, in windows of `windowSeconds`, the lag (grid samples, sub-sample by a parabola
+///    through the peak) that best correlates the gyro's |ω| with the optical |ω| (|ω| is the
+///    same in both frames whatever the misalignment), each window's search centred on the
+///    previous window's lag (±maxLagSamples), so a drift of any size is followed;
+///  - the shank's lag minus the thigh's per window: the optical clock's own drift and offset,
+///    common to both bodies, cancel, and so does every sample convention both share;
+///  - a straight line through those differences (offset and rate), with its standard errors
+///    from the scatter about it.
+/// `shiftShank` then reads the shank's streams of the grid at their corrected positions
+/// (linear interpolation), so thigh and shank sample i describe the same instant.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "imujoint/core/error.hpp"
+#include "imujoint/core/types.hpp"
+#include "imujoint/pipeline/alignment_recording.hpp"
+
+namespace imujoint {
+
+/// Parameters of estimateDeviceClock.
+struct DeviceClockParams {
+  /// [s] length of each lag measurement window. Default 10 (a drift of 45 ppm moves 0.45 ms per window;
+  /// a 2-minute trial gives 12 windows, enough for the line's standard errors).
+  double windowSeconds = 10.0;
+  /// [samples] search around the previous window's lag. Default 8: below half the period of a pedalling
+  /// |ω| (a rectified swing: 20-30 samples), so the search cannot step to the neighbouring peak.
+  int maxLagSamples = 8;
+  /// [-] least correlation of a window's peak for its lag to count (a still or occluded window has none).
+  /// Default 0.5.
+  double minCorrelation = 0.5;
+  /// [-] the shift is applied when it exceeds this many of its standard deviations somewhere on the grid.
+  /// Default 3.
+  double significance = 3.0;
+  /// [s] ... and reaches at least this: below it the shift does not matter (0.2 ms is 0.06° at a pedalling
+  /// knee rate of 300 °/s). Default 0.0002.
+  double minShiftSeconds = 0.0002;
+  void validate() const {
+    IMUJOINT_CHECK(std::isfinite(windowSeconds) && windowSeconds >= 1.0, "DeviceClockParams.windowSeconds = ",
+                   windowSeconds, ": expected at least 1 s");
+    IMUJOINT_CHECK(maxLagSamples >= 1 && maxLagSamples <= 1000, "DeviceClockParams.maxLagSamples = ", maxLagSamples,
+                   ": expected 1 to 1000");
+    IMUJOINT_CHECK(std::isfinite(minCorrelation) && minCorrelation > 0.0 && minCorrelation < 1.0,
+                   "DeviceClockParams.minCorrelation = ", minCorrelation, ": expected in (0, 1)");
+    IMUJOINT_CHECK(std::isfinite(significance) && significance > 0.0, "DeviceClockParams.significance = ",
+                   significance, ": expected > 0");
+    IMUJOINT_CHECK(std::isfinite(minShiftSeconds) && minShiftSeconds >= 0.0, "DeviceClockParams.minShiftSeconds = ",
+                   minShiftSeconds, ": expected >= 0 s");
+  }
+};
+
+/// The shank's time against the thigh's on the grid: shank grid sample i describes the instant of thigh grid
+/// sample i + offset + rate·(i − centre) (samples).
+struct DeviceClockEstimate {
+  /// the shift exceeds `significance` standard deviations and `minShiftSeconds` somewhere on the grid
+  bool significant = false;
+  std::string note;          ///< why there is no estimate (then offset and rate are 0)
+  double offsetSamples = 0.0;      ///< [samples] at grid sample `centre`
+  double rateSamples = 0.0;        ///< [samples per sample] = the relative clock rate (1e-6 per ppm)
+  double centre = 0.0;             ///< [grid sample] the windows' mean position
+  double offsetSigma = std::numeric_limits<double>::quiet_NaN();  ///< [samples] standard error of offsetSamples
+  double rateSigma = std::numeric_limits<double>::quiet_NaN();    ///< [samples per sample]
+  double largestShiftSamples = 0.0;  ///< [samples] the largest |shift| over the grid
+  int windows = 0;                   ///< windows in which both bodies' lags counted
+  double rateHz = 0.0;               ///< the grid's rate (for reports)
+
+  /// [samples] the shift at grid sample i.
+  double shiftAt(double i) const { return offsetSamples + rateSamples * (i - centre); }
+  /// Standard deviation of shiftAt(i).
+  double shiftSigmaAt(double i) const {
+    return std::sqrt(offsetSigma * offsetSigma + rateSigma * rateSigma * (i - centre) * (i - centre));
+  }
+  /// [ppm] how much faster the shank device's clock runs than the thigh's (its samples then describe ever
+  /// earlier instants than the thigh's of the same epoch: rateSamples = −ppm·1e-6).
+  double shankFastPpm() const { return -rateSamples * 1e6; }
+  /// [ms] how far the shank device's clock reads ahead of the thigh's at grid sample `centre`.
+  double shankAheadMs() const { return rateHz > 0.0 ? -offsetSamples * 1000.0 / rateHz : 0.0; }
+};
+
+namespace detail {
+
+/// Pearson correlation of x[i] with y[i + lag] over i in [from, to) where both exist and y is valid, and how
+/// many pairs entered. NaN with fewer than 3 pairs or no spread.
+inline double laggedCorrelation(const Series<double>& x, const Series<double>& y, const std::vector<char>& valid,
+                                Eigen::Index from, Eigen::Index to, Eigen::Index lag, Eigen::Index& pairs) {
+  double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  pairs = 0;
+  for (Eigen::Index i = from; i < to; ++i) {
+    const Eigen::Index j = i + lag;
+    if (j < 0 || j >= y.size() || !valid[static_cast<std::size_t>(j)]) continue;
+    const double a = x(i), b = y(j);
+    sx += a;
+    sy += b;
+    sxx += a * a;
+    syy += b * b;
+    sxy += a * b;
+    ++pairs;
+  }
+  if (pairs < 3) return std::numeric_limits<double>::quiet_NaN();
+  const double n = double(pairs);
+  const double vx = sxx - sx * sx / n, vy = syy - sy * sy / n;
+  if (!(vx > 0.0 && vy > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  return (sxy - sx * sy / n) / std::sqrt(vx * vy);
+}
+
+/// One body's lag (grid samples → frames) per window, tracked from `start`; NaN where the window has no
+/// clear peak.
+inline std::vector<double> windowLags(const Series<double>& imuSpeed, const Series<double>& opticalSpeed,
+                                      const std::vector<char>& valid, Eigen::Index window, Eigen::Index start,
+                                      const DeviceClockParams& p) {
+  const Eigen::Index n = imuSpeed.size();
+  std::vector<double> lags;
+  Eigen::Index centre = start;
+  for (Eigen::Index from = 0; from + window <= n; from += window) {
+    const Eigen::Index to = from + window;
+    double best = -2.0;
+    Eigen::Index bestLag = 0, pairs = 0;
+    std::vector<double> c(static_cast<std::size_t>(2 * p.maxLagSamples + 1), std::numeric_limits<double>::quiet_NaN());
+    for (int k = -p.maxLagSamples; k <= p.maxLagSamples; ++k) {
+      Eigen::Index used = 0;
+      const double r = laggedCorrelation(imuSpeed, opticalSpeed, valid, from, to, centre + k, used);
+      c[static_cast<std::size_t>(k + p.maxLagSamples)] = r;
+      if (std::isfinite(r) && r > best) {
+        best = r;
+        bestLag = k;
+        pairs = used;
+      }
+    }
+    // a peak inside the search (not at its edge), clear, on at least half the window
+    const bool inside = bestLag > -p.maxLagSamples && bestLag < p.maxLagSamples;
+    double lag = std::numeric_limits<double>::quiet_NaN();
+    if (inside && best >= p.minCorrelation && pairs >= window / 2) {
+      const double cm = c[static_cast<std::size_t>(bestLag - 1 + p.maxLagSamples)];
+      const double c0 = c[static_cast<std::size_t>(bestLag + p.maxLagSamples)];
+      const double cp = c[static_cast<std::size_t>(bestLag + 1 + p.maxLagSamples)];
+      const double curvature = cm - 2.0 * c0 + cp;
+      if (std::isfinite(cm) && std::isfinite(cp) && curvature < 0.0) {
+        lag = double(centre + bestLag) + 0.5 * (cm - cp) / curvature;
+        centre += bestLag;  // follow the drift
+      }
+    }
+    lags.push_back(lag);
+  }
+  return lags;
+}
+
+}  // namespace detail
+
+/// The shank device's clock against the thigh's from a trial's grid and its reference (both at the grid's
+/// rate: io::resampleReference). Throws imujoint::Error for bad parameters or a reference at another rate
+/// (named); returns no estimate (a note) when fewer than five windows hold both bodies' lags (the line's
+/// standard errors need a few degrees of freedom).
+template <class Recording, class Table>
+DeviceClockEstimate estimateDeviceClock(const Recording& imu, const Table& ref, const DeviceClockParams& p = {}) {
+  p.validate();
+  DeviceClockEstimate out;
+  out.rateHz = imu.rateHz;
+  IMUJOINT_CHECK(ref.thigh.size() == ref.time.size() && ref.shank.size() == ref.time.size(), "estimateDeviceClock: ",
+                 ref.thigh.size(), " and ", ref.shank.size(), " optical rotations for ", ref.time.size(),
+                 " times; expected one time per frame");
+  const std::vector<Vec3<double>> thighRate = detail::opticalRates(ref.thigh, ref.time);
+  const std::vector<Vec3<double>> shankRate = detail::opticalRates(ref.shank, ref.time);
+  const Series<double> thighOpt = detail::angularSpeed(thighRate), shankOpt = detail::angularSpeed(shankRate);
+  const Series<double> both = thighOpt + shankOpt;
+  // the coarse lag (frame k + lag pairs with grid sample k), as every other step finds the optical clock
+  const double offset = detail::opticalClockOffset(imu, ref, "estimateDeviceClock", &both);
+  const double step = (ref.time.back() - ref.time.front()) / double(ref.time.size() - 1);
+  const auto start = static_cast<Eigen::Index>(std::lround((offset + imu.time(0) - ref.time.front()) / step));
+  const Eigen::Index n = imu.thighGyro.rows();
+  Series<double> thighImu(n), shankImu(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    thighImu(i) = imu.thighGyro.row(i).norm();
+    shankImu(i) = imu.shankGyro.row(i).norm();
+  }
+  std::vector<char> thighValid(thighRate.size()), shankValid(shankRate.size());
+  for (std::size_t k = 0; k < thighRate.size(); ++k) {
+    thighValid[k] = thighRate[k].allFinite();
+    shankValid[k] = shankRate[k].allFinite();
+  }
+  const auto window = static_cast<Eigen::Index>(std::lround(p.windowSeconds * imu.rateHz));
+  const std::vector<double> lt = detail::windowLags(thighImu, thighOpt, thighValid, window, start, p);
+  const std::vector<double> ls = detail::windowLags(shankImu, shankOpt, shankValid, window, start, p);
+  std::vector<double> pos, diff;
+  for (std::size_t w = 0; w < lt.size(); ++w)
+    if (std::isfinite(lt[w]) && std::isfinite(ls[w])) {
+      pos.push_back((double(w) + 0.5) * double(window));
+      diff.push_back(ls[w] - lt[w]);
+    }
+  out.windows = static_cast<int>(pos.size());
+  if (pos.size() < 5) {
+    char text[160];
+    std::snprintf(text, sizeof text, "fewer than 5 windows of %.0f s in which both bodies' angular speeds match their "
+                  "rigid bodies'", p.windowSeconds);
+    out.note = text;
+    return out;
+  }
+  // least-squares line diff = offset + rate·(pos − centre)
+  const double m = double(pos.size());
+  double centre = 0.0, mean = 0.0;
+  for (std::size_t k = 0; k < pos.size(); ++k) {
+    centre += pos[k];
+    mean += diff[k];
+  }
+  centre /= m;
+  mean /= m;
+  double sxx = 0.0, sxy = 0.0;
+  for (std::size_t k = 0; k < pos.size(); ++k) {
+    sxx += (pos[k] - centre) * (pos[k] - centre);
+    sxy += (pos[k] - centre) * (diff[k] - mean);
+  }
+  const double rate = sxx > 0.0 ? sxy / sxx : 0.0;
+  double rss = 0.0;
+  for (std::size_t k = 0; k < pos.size(); ++k) {
+    const double r = diff[k] - mean - rate * (pos[k] - centre);
+    rss += r * r;
+  }
+  const double s2 = rss / std::max(1.0, m - 2.0);
+  out.offsetSamples = mean;
+  out.rateSamples = rate;
+  out.centre = centre;
+  out.offsetSigma = std::sqrt(s2 / m);
+  out.rateSigma = sxx > 0.0 ? std::sqrt(s2 / sxx) : std::numeric_limits<double>::quiet_NaN();
+  // the largest shift and its significance: at the grid's ends (a line's extremes)
+  for (double i : {0.0, double(n - 1)}) {
+    const double shift = out.shiftAt(i);
+    out.largestShiftSamples = std::max(out.largestShiftSamples, std::abs(shift));
+    if (std::abs(shift) > p.significance * out.shiftSigmaAt(i) && std::abs(shift) >= p.minShiftSeconds * imu.rateHz)
+      out.significant = true;
+  }
+  return out;
+}
+
+/// The shank's accelerometer and gyro of `imu` read at the instants of the thigh's samples: row i becomes
+/// the linear interpolation at i − shift(i) (held at the ends).
+template <class Recording>
+void shiftShank(Recording& imu, const DeviceClockEstimate& clock) {
+  const Eigen::Index n = imu.shankGyro.rows();
+  if (n < 2) return;
+  auto resample = [&](Samples3<double>& x) {
+    Samples3<double> y(n, 3);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double at = std::clamp(double(i) - clock.shiftAt(double(i)), 0.0, double(n - 1));
+      const auto k = std::min<Eigen::Index>(static_cast<Eigen::Index>(at), n - 2);
+      const double w = at - double(k);
+      y.row(i) = (1.0 - w) * x.row(k) + w * x.row(k + 1);
+    }
+    x = std::move(y);
+  };
+  resample(imu.shankAcc);
+  resample(imu.shankGyro);
+}
+
+}  // namespace imujoint

@@ -1,0 +1,46 @@
+#pragma once
+// A simulated session through its files: written by sim::writeSession, read back by the import (the grid and
+// the gap-filled reference), as the imujoint command reads it. Shared by the pipeline tests that need the
+// whole path from the files (test_reference_comparison, test_device_clock).
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include <imujoint/io.hpp>
+#include <imujoint/pipeline.hpp>
+#include <imujoint/sim.hpp>
+
+namespace imujoint::test {
+
+struct SessionFiles {
+  sim::Session session;
+  io::SyncedRecording grid;
+  io::ReferenceTable reference;
+};
+
+/// The session of `p` (without its alignment recording) and `seed`, through a scratch directory named by
+/// `tag` and the seed (removed afterwards).
+inline SessionFiles sessionThroughFiles(sim::SessionParams p, std::uint64_t seed, const std::string& tag) {
+  p.protocol.alignment = false;
+  SessionFiles l{sim::simulate(p, seed), {}, {}};
+  const auto dir = std::filesystem::temp_directory_path() / ("imujoint_" + tag + "_" + std::to_string(seed));
+  std::filesystem::remove_all(dir);
+  sim::writeSession(l.session, dir.string());
+  l.grid = io::readSynchronisedSession(dir);
+  l.reference = io::fillReferenceGaps(io::readReferenceCsv(dir / "reference.csv")).table;
+  std::filesystem::remove_all(dir);
+  return l;
+}
+
+/// The grid's four streams as the knee methods take them.
+inline TwoImuRecording recordingOf(const io::SyncedRecording& g) {
+  TwoImuRecording r;
+  r.rateHz = g.rateHz;
+  r.thighAcc = g.thighAcc;
+  r.thighGyro = g.thighGyro;
+  r.shankAcc = g.shankAcc;
+  r.shankGyro = g.shankGyro;
+  return r;
+}
+
+}  // namespace imujoint::test

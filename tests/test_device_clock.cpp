@@ -1,0 +1,98 @@
+// estimateDeviceClock / shiftShank (pipeline/device_clock.hpp) on simulated sessions whose shank device
+// clock runs fast by a known rate against the thigh's (sim::ClockParams::shankClockPpm), through the files.
+#include <imujoint/io.hpp>
+#include <imujoint/pipeline.hpp>
+#include <imujoint/sim.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include "session_files.hpp"
+#include "support.hpp"
+
+using namespace imujoint;
+
+namespace {
+
+using Loaded = test::SessionFiles;
+using test::recordingOf;
+
+Loaded load(double minutes, std::uint64_t seed, double shankPpm) {
+  sim::SessionParams p;
+  p.protocol.pedallingMinutes = minutes;
+  p.clock.shankClockPpm = shankPpm;
+  return test::sessionThroughFiles(p, seed, "devclock");
+}
+
+double robustRmse(const io::SyncedRecording& grid, const Loaded& l) {
+  const KneeMethodAngles a = kneeMethodAngles(recordingOf(grid));
+  const ReferenceComparison c = compareWithReference(a, l.reference, l.session.truth.thigh.misalignment,
+                                                     l.session.truth.shank.misalignment);
+  return c.rmse[kRobust].wholeTrial.mean;
+}
+
+}  // namespace
+
+TEST_CASE("a shank clock 60 ppm fast: measured within 3 of its standard errors, and shifting it back restores the knee angle") {
+  // 5 minutes of pedalling after the stationary minute: the shank's epochs run 60 ppm fast, 22 ms by the end.
+  const Loaded drift = load(5.0, 41, 60.0);
+  const DeviceClockEstimate c = estimateDeviceClock(drift.grid, drift.reference);
+  MESSAGE("shank fast by ", c.shankFastPpm(), " ± ", c.rateSigma * 1e6, " ppm, ahead by ", c.shankAheadMs(), " ± ",
+          c.offsetSigma * 1000.0 / drift.grid.rateHz, " ms at mid-trial, ", c.windows, " windows");
+  REQUIRE(c.note.empty());
+  CHECK(c.windows >= 25);
+  CHECK(c.significant);
+  CHECK(std::abs(c.shankFastPpm() - 60.0) <= 3.0 * c.rateSigma * 1e6);
+  CHECK(c.rateSigma * 1e6 < 3.0);  // the drift is what is measured, not noise
+  // the true shift at mid-trial: 60 ppm of the time since the recording's first epoch (the grid starts within
+  // the streams' start delays, 0.2 s, of it)
+  const double trueAheadMs = 60e-6 * (c.centre / drift.grid.rateHz) * 1000.0;
+  CHECK(std::abs(c.shankAheadMs() - trueAheadMs) <= 3.0 * c.offsetSigma * 1000.0 / drift.grid.rateHz + 60e-6 * 200.0);
+  // The knee angle against the reference: the same session with equal clocks is the truth of what shifting
+  // can restore; before the shift the drift costs far more than the sampling's own differences.
+  const Loaded same = load(5.0, 41, 0.0);
+  io::SyncedRecording shifted = drift.grid;
+  shiftShank(shifted, c);
+  const double before = robustRmse(drift.grid, drift), after = robustRmse(shifted, drift), equal = robustRmse(same.grid, same);
+  MESSAGE("robust per-cycle RMSE: ", before, " deg drifting, ", after, " deg shifted, ", equal, " deg with equal clocks");
+  CHECK(before > equal + 0.3);
+  CHECK(std::abs(after - equal) <= 0.05);
+}
+
+TEST_CASE("equal clocks: the estimate is within 3 standard errors of zero and is not applied") {
+  const Loaded l = load(5.0, 42, 0.0);
+  const DeviceClockEstimate c = estimateDeviceClock(l.grid, l.reference);
+  REQUIRE(c.note.empty());
+  MESSAGE("equal clocks: shank fast by ", c.shankFastPpm(), " ± ", c.rateSigma * 1e6, " ppm, largest shift ",
+          c.largestShiftSamples * 10.0, " ms");
+  CHECK(std::abs(c.shankFastPpm()) <= 3.0 * c.rateSigma * 1e6);
+  CHECK(c.largestShiftSamples < 0.02);  // below 0.2 ms (minShiftSeconds): nothing the knee angle would see
+  CHECK(!c.significant);
+}
+
+TEST_CASE("too short a trial for five windows: a note, no shift; bad parameters are refused") {
+  const Loaded l = load(0.3, 43, 60.0);
+  DeviceClockParams p;
+  p.windowSeconds = 60.0;  // 78 s of recording: one window
+  const DeviceClockEstimate c = estimateDeviceClock(l.grid, l.reference, p);
+  CHECK(!c.significant);
+  CHECK(c.rateSamples == 0.0);
+  CHECK(c.note.find("fewer than 5 windows of 60 s") != std::string::npos);
+  p = {};
+  p.windowSeconds = 0.5;
+  CHECK_THROWS_WITH_AS(estimateDeviceClock(l.grid, l.reference, p), doctest::Contains("DeviceClockParams.windowSeconds = 0.5"),
+                       Error);
+  p = {};
+  p.maxLagSamples = 0;
+  CHECK_THROWS_WITH_AS(estimateDeviceClock(l.grid, l.reference, p), doctest::Contains("maxLagSamples = 0"), Error);
+  p = {};
+  p.minShiftSeconds = -1.0;
+  CHECK_THROWS_WITH_AS(estimateDeviceClock(l.grid, l.reference, p), doctest::Contains("minShiftSeconds = -1"), Error);
+  p = {};
+  p.minCorrelation = 1.0;
+  CHECK_THROWS_WITH_AS(estimateDeviceClock(l.grid, l.reference, p), doctest::Contains("minCorrelation = 1"), Error);
+  io::ReferenceTable t = l.reference;
+  t.shank.pop_back();
+  CHECK_THROWS_WITH_AS(estimateDeviceClock(l.grid, t), doctest::Contains("optical rotations for"), Error);
+}
