@@ -685,6 +685,56 @@ TEST_CASE("findHeldStates with stillWindows: the gyro inside a hold's window doe
   }
 }
 
+TEST_CASE("findHeldStates: a hold by hand that sways; the optical frames' motion is taken out of its offset") {
+  // The simulated alignment recording (still holds), with a sway added to the whole recording: the IMU turns by
+  // θ(t) = A·sin(2π f t) about a body axis a (A = 0.3°, f = 0.3 Hz; the hand-held sway is up to 0.5°), so each gyro sample gains the mean rate
+  // a·(θ(t_k) − θ(t_k−1))/Δt and each optical frame R_rb·exp(θ·M^T a) (R_rb = R_imu·M). Over a hold's 2-5 s
+  // window the sway's mean rate reaches 2A/T, which the gyro's mean reads as offset and the turn to the next
+  // hold integrates; the optical frames see the same sway. With the motion taken out, what is left is the
+  // optical slope's own noise: σ_o·sqrt(12 / (N·T²)) per hold (σ_o the frames' spread, N frames over T s),
+  // integrated over the time between windows; the bound is the still recording's own error plus 3 of those.
+  sim::SessionParams p = shortSession();
+  const sim::Session s = sim::simulate(p, 6);
+  const sim::Recording& al = s.alignment;
+  const std::vector<double> tg = imuSeconds(al.thigh.gyro, al.startEpochMs);
+  const std::vector<double> to = opticalSeconds(al.reference, p.optical.alignmentDelaySeconds);
+  const Eigen::Matrix3d m = s.truth.thigh.misalignment;
+  const Eigen::Vector3d a = Eigen::Vector3d(0.6, 0.8, 0.0);
+  const double amplitude = 0.3 * kRadPerDeg, f = 0.3;
+  auto sway = [&](double t) { return amplitude * std::sin(2.0 * kPi * f * t); };
+  Samples3<double> gyro = al.thigh.gyro.values;
+  for (std::size_t k = 1; k < tg.size(); ++k)
+    gyro.row(static_cast<Eigen::Index>(k)) += (a * (sway(tg[k]) - sway(tg[k - 1])) / (tg[k] - tg[k - 1])).transpose();
+  std::vector<Eigen::Matrix3d> optical = al.reference.thigh;
+  for (std::size_t k = 0; k < optical.size(); ++k)
+    if (optical[k].allFinite()) optical[k] = optical[k] * Eigen::AngleAxisd(sway(to[k]), m.transpose() * a).toRotationMatrix();
+  const MisalignmentSearchd ms;
+  auto error = [&](const Samples3<double>& w, const std::vector<Eigen::Matrix3d>& o, bool opticalMotion, HeldStates<double>* out) {
+    HeldStateParams hp;
+    hp.opticalMotion = opticalMotion;
+    const HeldStates<double> hs = findHeldStates(tg, w, to, o, hp);
+    if (out) *out = hs;
+    return distanceDeg(Eigen::Matrix3d(ms.closedForm(hs.imu, hs.optical).rotation), m);
+  };
+  HeldStates<double> still;
+  const double errStill = error(al.thigh.gyro.values, al.reference.thigh, true, &still);
+  const double errStillMean = error(al.thigh.gyro.values, al.reference.thigh, false, nullptr);
+  const double errSway = error(gyro, optical, true, nullptr), errSwayMean = error(gyro, optical, false, nullptr);
+  // the optical slope's noise per hold, times the longest time between two holds' windows
+  double slopeNoise = 0.0, gap = 0.0;
+  for (std::size_t h = 0; h < still.holds.start.size(); ++h) {
+    const double span = still.holds.end[h] - still.holds.start[h];
+    slopeNoise = std::max(slopeNoise, double(still.opticalSpread[h]) * std::sqrt(12.0 / (double(still.opticalFrames[h]) * span * span)));
+    if (h > 0) gap = std::max(gap, 0.5 * (still.holds.start[h] + still.holds.end[h]) - 0.5 * (still.holds.start[h - 1] + still.holds.end[h - 1]));
+  }
+  const double bound = errStill + 3.0 * slopeNoise * gap * kDegPerRad;
+  MESSAGE("misalignment error: still ", errStill, " deg (", errStillMean, " with the mean), swaying ", errSway,
+          " deg with the motion taken out, ", errSwayMean, " deg with the mean; bound ", bound, " deg");
+  CHECK(errStill == doctest::Approx(errStillMean).epsilon(1e-9));  // still holds: nothing is taken out
+  CHECK(errSway <= bound);
+  CHECK(errSwayMean > bound);  // the gyro's mean reads the sway as offset
+}
+
 TEST_CASE("closedForm on the steps from hold to hold finds the same M as on the states from state 0, noise-free") {
   std::mt19937 rng(12);
   for (int trial = 0; trial < 20; ++trial) {

@@ -25,6 +25,7 @@
 /// Times are in seconds, both on the IMU clock: the caller maps the optical clock onto it.
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -49,6 +50,13 @@ struct HeldStateParams {
   /// (0.001 °/s/√s turns ~0.03° over a 30 s recording) is followed. false: state 0's offset throughout.
   /// Default true.
   bool offsetPerHold = true;
+  /// With offsetPerHold: a hold by hand sways (0.1° at 0.1-0.5 Hz), and the gyro's mean over a few seconds
+  /// of it reads the motion as offset (0.03 °/s, 0.1° over a turn). When the hold's optical frames turn
+  /// beyond 3 standard errors of their own scatter on an axis (their least-squares slope against time), the
+  /// hold moved: its offset is the least-squares slope of the gyro's integral less the optical frames'
+  /// (the same estimator on both, so the motion cancels). A still hold keeps the gyro's mean, which the
+  /// optical slope would only add its noise to. false: the mean always. Default true.
+  bool opticalMotion = true;
   /// false: the step (t_k, t_{k+1}] turns by sample k+1, the mean rate over it (the sensor convention);
   /// true: by (ω_k + ω_{k+1})/2, for instantaneous rate samples. Default false.
   bool trapezoid = false;
@@ -99,7 +107,8 @@ struct HeldStates {
   /// optical noise, so that the error of Ō_s is about opticalSpread[s]/√opticalFrames[s] per axis.
   std::vector<Scalar> opticalSpread;
   Vec3<Scalar> gyroOffset = Vec3<Scalar>::Zero();  ///< [rad/s] subtracted before integrating (0 if not compensated)
-  /// offsetPerHold: the offset measured in each hold (mean gyro over its window) at the window's middle
+  /// offsetPerHold: the offset measured in each hold (mean gyro over its window; opticalMotion: less the
+  /// motion the optical frames saw) at the window's middle
   /// time [s]; empty when gyroOffset is used throughout.
   std::vector<double> offsetTimes;
   std::vector<Vec3<Scalar>> offsets;
@@ -120,6 +129,75 @@ Vec3<Scalar> holdGyroMean(const std::vector<double>& gyroTime, const Eigen::Matr
       ++count;
     }
   return sum / static_cast<Scalar>(count);
+}
+
+/// Least-squares line of 3-vectors against time: slope (per second) and, per axis, the slope's squared
+/// standard error from the scatter about the line. Zero slope and infinite error with fewer than 3 points.
+template <class Scalar>
+void leastSquaresSlope(const std::vector<double>& t, const std::vector<Vec3<Scalar>>& x, Vec3<double>& slope,
+                       Vec3<double>& slopeVariance) {
+  slope.setZero();
+  slopeVariance.setConstant(std::numeric_limits<double>::infinity());
+  if (t.size() < 3) return;
+  double tm = 0.0;
+  Vec3<double> xm = Vec3<double>::Zero();
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    tm += t[k];
+    xm += x[k].template cast<double>();
+  }
+  tm /= double(t.size());
+  xm /= double(t.size());
+  double stt = 0.0;
+  Vec3<double> stx = Vec3<double>::Zero();
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    stt += (t[k] - tm) * (t[k] - tm);
+    stx += (t[k] - tm) * (x[k].template cast<double>() - xm);
+  }
+  if (!(stt > 0.0)) return;
+  slope = stx / stt;
+  Vec3<double> rss = Vec3<double>::Zero();
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const Vec3<double> r = x[k].template cast<double>() - xm - slope * (t[k] - tm);
+    rss += r.cwiseProduct(r);
+  }
+  slopeVariance = rss / (double(t.size() - 2) * stt);
+}
+
+/// The gyro offset measured in hold s (HeldStateParams::opticalMotion): the gyro's mean over the window, or,
+/// when the optical frames show the hold moved, the least-squares slope of the gyro's integral less that of
+/// the optical rotation (relative to the window's first usable frame; in the rigid body's frame, a few
+/// degrees from the IMU's, which changes a sway of 0.03 °/s by 0.003 °/s at most).
+template <class Scalar, class Derived>
+Vec3<Scalar> holdOffset(const std::vector<double>& gyroTime, const Eigen::MatrixBase<Derived>& gyro,
+                        const GyroHolds<Scalar>& h, std::size_t s, const std::vector<double>& opticalTime,
+                        const std::vector<Mat3<Scalar>>& optical, bool opticalMotion, std::size_t& count) {
+  const Vec3<Scalar> mean = holdGyroMean(gyroTime, gyro, h, s, count);
+  if (!opticalMotion || count < 3) return mean;
+  std::vector<double> to;
+  std::vector<Vec3<Scalar>> turn;
+  const Mat3<Scalar>* first = nullptr;
+  for (std::size_t f = 0; f < optical.size(); ++f) {
+    if (opticalTime[f] < h.start[s] || opticalTime[f] > h.end[s] || !optical[f].allFinite()) continue;
+    if (!first) first = &optical[f];
+    to.push_back(opticalTime[f]);
+    turn.push_back(logMatrix(Mat3<Scalar>(first->transpose() * optical[f])));
+  }
+  Vec3<double> opticalSlope, opticalVariance;
+  leastSquaresSlope(to, turn, opticalSlope, opticalVariance);
+  if (!(opticalSlope.cwiseProduct(opticalSlope).array() > 9.0 * opticalVariance.array()).any()) return mean;
+  std::vector<double> tg;
+  std::vector<Vec3<Scalar>> angle;
+  Vec3<Scalar> integral = Vec3<Scalar>::Zero();
+  for (std::size_t k = h.first[s]; k <= h.last[s]; ++k)
+    if (gyroTime[k] >= h.start[s] && gyroTime[k] <= h.end[s]) {
+      // sample k is the mean rate over (t_k-1, t_k]: the integral at t_k includes it
+      if (!tg.empty()) integral += Vec3<Scalar>(gyro.row(static_cast<Eigen::Index>(k)).transpose()) * Scalar(gyroTime[k] - tg.back());
+      tg.push_back(gyroTime[k]);
+      angle.push_back(integral);
+    }
+  Vec3<double> gyroSlope, gyroVariance;
+  leastSquaresSlope(tg, angle, gyroSlope, gyroVariance);
+  return (gyroSlope - opticalSlope).template cast<Scalar>();
 }
 
 /// X[s] = X̄_0ᵀ·X̄_s for s = 1..S−1 from per-hold sums of rotations, each projected onto SO(3) (the chordal
@@ -304,7 +382,8 @@ inline HeldStates<typename Derived::Scalar> findHeldStates(const std::vector<dou
   if (params.compensateOffset && params.offsetPerHold) {
     for (std::size_t s = 0; s < states; ++s) {
       std::size_t count = 0;
-      const Vec3<Scalar> mean = detail::holdGyroMean(gyroTime, gyro, h, s, count);
+      const Vec3<Scalar> mean =
+          detail::holdOffset(gyroTime, gyro, h, s, opticalTime, optical, params.opticalMotion, count);
       if (count == 0) continue;
       out.offsetTimes.push_back(0.5 * (h.start[s] + h.end[s]));
       out.offsets.push_back(mean);
