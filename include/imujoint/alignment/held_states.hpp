@@ -25,7 +25,6 @@
 /// Times are in seconds, both on the IMU clock: the caller maps the optical clock onto it.
 #include <cmath>
 #include <cstddef>
-#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -35,6 +34,7 @@
 #include "imujoint/core/error.hpp"
 #include "imujoint/core/rotation.hpp"
 #include "imujoint/core/types.hpp"
+#include "imujoint/core/window_statistics.hpp"
 
 namespace imujoint {
 
@@ -131,38 +131,6 @@ Vec3<Scalar> holdGyroMean(const std::vector<double>& gyroTime, const Eigen::Matr
   return sum / static_cast<Scalar>(count);
 }
 
-/// Least-squares line of 3-vectors against time: slope (per second) and, per axis, the slope's squared
-/// standard error from the scatter about the line. Zero slope and infinite error with fewer than 3 points.
-template <class Scalar>
-void leastSquaresSlope(const std::vector<double>& t, const std::vector<Vec3<Scalar>>& x, Vec3<double>& slope,
-                       Vec3<double>& slopeVariance) {
-  slope.setZero();
-  slopeVariance.setConstant(std::numeric_limits<double>::infinity());
-  if (t.size() < 3) return;
-  double tm = 0.0;
-  Vec3<double> xm = Vec3<double>::Zero();
-  for (std::size_t k = 0; k < t.size(); ++k) {
-    tm += t[k];
-    xm += x[k].template cast<double>();
-  }
-  tm /= double(t.size());
-  xm /= double(t.size());
-  double stt = 0.0;
-  Vec3<double> stx = Vec3<double>::Zero();
-  for (std::size_t k = 0; k < t.size(); ++k) {
-    stt += (t[k] - tm) * (t[k] - tm);
-    stx += (t[k] - tm) * (x[k].template cast<double>() - xm);
-  }
-  if (!(stt > 0.0)) return;
-  slope = stx / stt;
-  Vec3<double> rss = Vec3<double>::Zero();
-  for (std::size_t k = 0; k < t.size(); ++k) {
-    const Vec3<double> r = x[k].template cast<double>() - xm - slope * (t[k] - tm);
-    rss += r.cwiseProduct(r);
-  }
-  slopeVariance = rss / (double(t.size() - 2) * stt);
-}
-
 /// The gyro offset measured in hold s (HeldStateParams::opticalMotion): the gyro's mean over the window, or,
 /// when the optical frames show the hold moved, the least-squares slope of the gyro's integral less that of
 /// the optical rotation (relative to the window's first usable frame; in the rigid body's frame, a few
@@ -173,31 +141,31 @@ Vec3<Scalar> holdOffset(const std::vector<double>& gyroTime, const Eigen::Matrix
                         const std::vector<Mat3<Scalar>>& optical, bool opticalMotion, std::size_t& count) {
   const Vec3<Scalar> mean = holdGyroMean(gyroTime, gyro, h, s, count);
   if (!opticalMotion || count < 3) return mean;
-  std::vector<double> to;
-  std::vector<Vec3<Scalar>> turn;
-  const Mat3<Scalar>* first = nullptr;
-  for (std::size_t f = 0; f < optical.size(); ++f) {
-    if (opticalTime[f] < h.start[s] || opticalTime[f] > h.end[s] || !optical[f].allFinite()) continue;
-    if (!first) first = &optical[f];
-    to.push_back(opticalTime[f]);
-    turn.push_back(logMatrix(Mat3<Scalar>(first->transpose() * optical[f])));
+  // the optical rotation relative to the window's first usable frame, one row per usable frame
+  std::vector<std::size_t> frames;
+  for (std::size_t f = 0; f < optical.size(); ++f)
+    if (opticalTime[f] >= h.start[s] && opticalTime[f] <= h.end[s] && optical[f].allFinite()) frames.push_back(f);
+  Series<double> to(static_cast<Eigen::Index>(frames.size()));
+  Samples3<double> turn(static_cast<Eigen::Index>(frames.size()), 3);
+  for (std::size_t j = 0; j < frames.size(); ++j) {
+    const auto row = static_cast<Eigen::Index>(j);
+    to(row) = opticalTime[frames[j]];
+    turn.row(row) = logMatrix(Mat3<Scalar>(optical[frames.front()].transpose() * optical[frames[j]])).template cast<double>().transpose();
   }
-  Vec3<double> opticalSlope, opticalVariance;
-  leastSquaresSlope(to, turn, opticalSlope, opticalVariance);
-  if (!(opticalSlope.cwiseProduct(opticalSlope).array() > 9.0 * opticalVariance.array()).any()) return mean;
-  std::vector<double> tg;
-  std::vector<Vec3<Scalar>> angle;
-  Vec3<Scalar> integral = Vec3<Scalar>::Zero();
+  const LineFit opticalLine = fitLine(to, turn);
+  if (!(opticalLine.slope.square() > 9.0 * opticalLine.slopeVariance).any()) return mean;
+  // the gyro's integral at each sample of the window: sample k is the mean rate over (t_k-1, t_k]
+  Series<double> tg(static_cast<Eigen::Index>(count));
+  Samples3<double> angle(static_cast<Eigen::Index>(count), 3);
+  Vec3<double> integral = Vec3<double>::Zero();
+  Eigen::Index row = 0;
   for (std::size_t k = h.first[s]; k <= h.last[s]; ++k)
     if (gyroTime[k] >= h.start[s] && gyroTime[k] <= h.end[s]) {
-      // sample k is the mean rate over (t_k-1, t_k]: the integral at t_k includes it
-      if (!tg.empty()) integral += Vec3<Scalar>(gyro.row(static_cast<Eigen::Index>(k)).transpose()) * Scalar(gyroTime[k] - tg.back());
-      tg.push_back(gyroTime[k]);
-      angle.push_back(integral);
+      if (row > 0) integral += gyro.row(static_cast<Eigen::Index>(k)).transpose().template cast<double>() * (gyroTime[k] - tg(row - 1));
+      tg(row) = gyroTime[k];
+      angle.row(row++) = integral.transpose();
     }
-  Vec3<double> gyroSlope, gyroVariance;
-  leastSquaresSlope(tg, angle, gyroSlope, gyroVariance);
-  return (gyroSlope - opticalSlope).template cast<Scalar>();
+  return (fitLine(tg, angle).slope - opticalLine.slope).matrix().template cast<Scalar>();
 }
 
 /// X[s] = X̄_0ᵀ·X̄_s for s = 1..S−1 from per-hold sums of rotations, each projected onto SO(3) (the chordal

@@ -2,8 +2,11 @@
 /// \file
 /// Per-axis mean and variance over a window of an N×3 series: the gyro offset
 /// (Nc) and g[0] (Ns) of paper §2.1-2.2, and the noise variances of the Kalman
-/// filter (§2.2), and the one Window type of consecutive rows. In core so that
-/// both calibration/ and orientation/ can use them without one part including another.
+/// filter (§2.2), the one Window type of consecutive rows, and a least-squares line
+/// against time (fitLine: a hold's motion, a clock's drift). In core so that the parts
+/// can use them without one part including another.
+#include <limits>
+
 #include <Eigen/Core>
 
 #include "imujoint/core/checks.hpp"
@@ -67,6 +70,40 @@ template <class Derived>
 typename Derived::Scalar maxAxisVariance(const Eigen::MatrixBase<Derived>& samples, Eigen::Index start,
                                          Eigen::Index length) {
   return windowVariance(samples, start, length).maxCoeff();
+}
+
+/// A least-squares line through points (t_k, x_k), per column of x: x ≈ mean + slope·(t − centre), with the
+/// squared standard errors of mean and slope from the scatter about the line (rss/(n − 2)).
+struct LineFit {
+  double centre = 0.0;           ///< mean of t
+  Eigen::ArrayXd mean, slope;    ///< per column; slope per unit of t
+  Eigen::ArrayXd meanVariance;   ///< infinite with fewer than 3 points
+  Eigen::ArrayXd slopeVariance;  ///< infinite with fewer than 3 points or t without spread (then slope 0)
+};
+
+/// fitLine over the n points: t a vector of n, x n×d (any real scalar; computed in double).
+template <class DT, class DX>
+LineFit fitLine(const Eigen::MatrixBase<DT>& t, const Eigen::MatrixBase<DX>& x) {
+  const Eigen::Index n = x.rows(), d = x.cols();
+  LineFit f;
+  f.mean = Eigen::ArrayXd::Zero(d);
+  f.slope = Eigen::ArrayXd::Zero(d);
+  f.meanVariance = f.slopeVariance = Eigen::ArrayXd::Constant(d, std::numeric_limits<double>::infinity());
+  if (n == 0) return f;
+  const Eigen::ArrayXd tc = t.template cast<double>().array();
+  const Eigen::ArrayXXd xc = x.template cast<double>().array();
+  f.centre = tc.mean();
+  f.mean = xc.colwise().mean().transpose();
+  const Eigen::ArrayXd dt = tc - f.centre;
+  const double stt = dt.square().sum();
+  if (stt > 0.0) f.slope = ((xc.rowwise() - f.mean.transpose()).colwise() * dt).colwise().sum().transpose() / stt;
+  if (n < 3) return f;
+  const Eigen::ArrayXd rss =
+      ((xc.rowwise() - f.mean.transpose()) - (dt.matrix() * f.slope.matrix().transpose()).array()).square().colwise().sum().transpose();
+  const Eigen::ArrayXd s2 = rss / double(n - 2);
+  f.meanVariance = s2 / double(n);
+  if (stt > 0.0) f.slopeVariance = s2 / stt;
+  return f;
 }
 
 }  // namespace imujoint

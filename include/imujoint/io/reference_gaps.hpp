@@ -38,6 +38,7 @@
 #include "imujoint/core/error.hpp"
 #include "imujoint/core/types.hpp"
 #include "imujoint/io/reference_csv.hpp"
+#include "imujoint/signal/sample_rate.hpp"
 
 namespace imujoint::io {
 
@@ -189,10 +190,7 @@ inline ReferenceTable resampleReference(const ReferenceTable& t, double rateHz) 
   const std::size_t n = t.time.size();
   IMUJOINT_CHECK(n >= 2, "resampleReference: ", n, " optical frames; expected at least 2");
   detail::checkReferenceTable(t);
-  std::vector<double> steps(n - 1);
-  for (std::size_t k = 1; k < n; ++k) steps[k - 1] = t.time[k] - t.time[k - 1];
-  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
-  const double maxBridge = 1.5 * steps[steps.size() / 2];
+  const double maxBridge = 1.5 * medianStep(t.time);
   const double step = 1.0 / rateHz, span = t.time.back() - t.time.front();
   // frames j = 0..m-1 with j·step <= span (a hair of rounding allowed, so the last frame is kept)
   const auto m = static_cast<std::size_t>(std::floor(span / step * (1.0 + 1e-12))) + 1;

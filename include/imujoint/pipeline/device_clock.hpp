@@ -25,6 +25,7 @@
 
 #include "imujoint/core/error.hpp"
 #include "imujoint/core/types.hpp"
+#include "imujoint/core/window_statistics.hpp"
 #include "imujoint/pipeline/alignment_recording.hpp"
 
 namespace imujoint {
@@ -206,31 +207,13 @@ DeviceClockEstimate estimateDeviceClock(const Recording& imu, const Table& ref, 
     return out;
   }
   // least-squares line diff = offset + rate·(pos − centre)
-  const double m = double(pos.size());
-  double centre = 0.0, mean = 0.0;
-  for (std::size_t k = 0; k < pos.size(); ++k) {
-    centre += pos[k];
-    mean += diff[k];
-  }
-  centre /= m;
-  mean /= m;
-  double sxx = 0.0, sxy = 0.0;
-  for (std::size_t k = 0; k < pos.size(); ++k) {
-    sxx += (pos[k] - centre) * (pos[k] - centre);
-    sxy += (pos[k] - centre) * (diff[k] - mean);
-  }
-  const double rate = sxx > 0.0 ? sxy / sxx : 0.0;
-  double rss = 0.0;
-  for (std::size_t k = 0; k < pos.size(); ++k) {
-    const double r = diff[k] - mean - rate * (pos[k] - centre);
-    rss += r * r;
-  }
-  const double s2 = rss / std::max(1.0, m - 2.0);
-  out.offsetSamples = mean;
-  out.rateSamples = rate;
-  out.centre = centre;
-  out.offsetSigma = std::sqrt(s2 / m);
-  out.rateSigma = sxx > 0.0 ? std::sqrt(s2 / sxx) : std::numeric_limits<double>::quiet_NaN();
+  const LineFit line = fitLine(Eigen::Map<const Series<double>>(pos.data(), static_cast<Eigen::Index>(pos.size())),
+                               Eigen::Map<const Series<double>>(diff.data(), static_cast<Eigen::Index>(diff.size())));
+  out.offsetSamples = line.mean(0);
+  out.rateSamples = line.slope(0);
+  out.centre = line.centre;
+  out.offsetSigma = std::sqrt(line.meanVariance(0));
+  out.rateSigma = std::sqrt(line.slopeVariance(0));
   // the largest shift and its significance: at the grid's ends (a line's extremes)
   for (double i : {0.0, double(n - 1)}) {
     const double shift = out.shiftAt(i);

@@ -8,7 +8,6 @@
 /// windows of 5,000), cycles on the reference and the statistics of the
 /// paper's Tables 1–2. Without a reference, cycles come from the robust IMU
 /// angle (cyclistCycles). Composition only.
-#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -25,6 +24,7 @@
 #include "imujoint/joint/crank_angle.hpp"
 #include "imujoint/joint/reference_angle.hpp"
 #include "imujoint/pipeline/knee_methods.hpp"
+#include "imujoint/signal/sample_rate.hpp"
 
 namespace imujoint {
 
@@ -91,10 +91,7 @@ namespace detail {
 template <class Times>
 void checkFrameRate(const Times& time, double rateHz, const char* what) {
   if (time.size() < 2) return;  // the callers' own size checks name that case
-  std::vector<double> steps(time.size() - 1);
-  for (std::size_t k = 1; k < time.size(); ++k) steps[k - 1] = time[k] - time[k - 1];
-  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
-  const double frameRate = 1.0 / steps[steps.size() / 2];
+  const double frameRate = 1.0 / medianStep(time);
   IMUJOINT_CHECK(std::abs(frameRate - rateHz) <= 1e-3 * rateHz, what, ": optical frames at ", frameRate,
                  " Hz (median step) but the IMU grid at ", rateHz,
                  " Hz; expected the same rate (io::resampleReference brings the reference to it)");

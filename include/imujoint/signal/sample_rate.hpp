@@ -13,15 +13,24 @@
 
 namespace imujoint {
 
+/// The median step (s) of at least two times t (a Series or a std::vector<double>: anything with size() and
+/// t[i]). The caller checks the count and what the step must be.
+template <class Times>
+double medianStep(const Times& t) {
+  const auto n = static_cast<std::size_t>(t.size());
+  std::vector<double> steps(n - 1);
+  for (std::size_t i = 1; i < n; ++i)
+    steps[i - 1] = double(t[static_cast<decltype(t.size())>(i)]) - double(t[static_cast<decltype(t.size())>(i - 1)]);
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+  return steps[steps.size() / 2];
+}
+
 /// Sample rate (Hz) from the median step of strictly increasing times t (s),
 /// as readOrientCsv returns them; `name` (e.g. the file) goes into the error.
 /// Throws when the step gives no finite rate (e.g. steps of 5e-324 s).
 inline double medianSampleRate(const Series<double>& t, const std::string& name) {
   IMUJOINT_CHECK(t.size() >= 2, name, ": ", t.size(), " sample(s); expected at least 2 to derive the rate from t_s");
-  std::vector<double> steps(static_cast<std::size_t>(t.size() - 1));
-  for (Eigen::Index i = 1; i < t.size(); ++i) steps[static_cast<std::size_t>(i - 1)] = t(i) - t(i - 1);
-  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
-  const double dt = steps[steps.size() / 2];
+  const double dt = medianStep(t);
   IMUJOINT_CHECK(std::isfinite(dt) && dt > 0 && std::isfinite(1.0 / dt), name, ": median time step of t_s = ", dt,
                  " s gives a rate of ", 1.0 / dt, " Hz; expected finite, strictly increasing times with a finite rate");
   return 1.0 / dt;
